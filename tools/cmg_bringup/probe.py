@@ -14,7 +14,8 @@
 """
 A probe node that follows an attitude maneuver over DDS (for tests and the demo).
 
-It records every plant state and guidance status it receives, keyed by stamp,
+It records every plant state (and, if asked, joint state) and guidance status it
+receives, keyed by stamp,
 and lets the caller wait for a phase with a simulated-time deadline (the nav2
 ``isTaskComplete`` shape, never a bare sleep).
 """
@@ -29,6 +30,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -42,9 +44,22 @@ def stamp_ns(stamp):
 
 
 class AttitudeProbe:
-    """Record plant states and guidance statuses; simulated time from the state stamps."""
+    """
+    Record plant states and guidance statuses; simulated time from the state stamps.
 
-    def __init__(self, name='attitude_probe', domain_id=None):
+    Parameters
+    ----------
+    name : str
+        Node name.
+    domain_id : int, optional
+        ROS domain (default: ROS_DOMAIN_ID).
+    joints : bool
+        Also record ``plant/gimbal_states`` as ``joints[stamp] = (names, position,
+        velocity)``.
+
+    """
+
+    def __init__(self, name='attitude_probe', domain_id=None, joints=False):
         # An own context, so that probes of different ROS domains can follow each other.
         self.context = rclpy.Context()
         kwargs = {} if domain_id is None else {'domain_id': int(domain_id)}
@@ -52,6 +67,7 @@ class AttitudeProbe:
         self.node = Node(name, context=self.context)
         self.lock = threading.Lock()
         self.states = {}
+        self.joints = {}
         self.statuses = []
         self.clock_ns = 0
         n = self.node
@@ -59,6 +75,8 @@ class AttitudeProbe:
         # Python keeps up with the lockstep loop only if it has little to do.
         n.create_subscription(Odometry, 'plant/attitude_state', self._on_state, RELIABLE)
         n.create_subscription(ManeuverStatus, 'guidance/status', self._on_status, LATCHED)
+        if joints:
+            n.create_subscription(JointState, 'plant/gimbal_states', self._on_joints, RELIABLE)
         self.target_pub = n.create_publisher(QuaternionStamped, 'guidance/target_attitude', 10)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(n)
@@ -71,6 +89,11 @@ class AttitudeProbe:
         with self.lock:
             self.states[stamp] = ((o.x, o.y, o.z, o.w), (w.x, w.y, w.z))
             self.clock_ns = max(self.clock_ns, stamp)
+
+    def _on_joints(self, msg):
+        with self.lock:
+            self.joints[stamp_ns(msg.header.stamp)] = (list(msg.name), list(msg.position),
+                                                       list(msg.velocity))
 
     def _on_status(self, msg):
         with self.lock:

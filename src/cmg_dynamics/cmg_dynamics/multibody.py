@@ -71,11 +71,12 @@ that pattern is rods 1..4 at -Y, -X, +Y, +X. ``rod_azimuths`` is a parameter, so
 a later worker can change the labels without touching the model.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 
-from cmg_dynamics.attitude import dcm_from_quat, IDENTITY_QUATERNION
+from cmg_dynamics.attitude import dcm_from_quat, IDENTITY_QUATERNION, quat_normalize
 from cmg_dynamics.cmg_array import CmgArray
+from cmg_dynamics.parameters import build, positive, require
 
 import numpy as np
 
@@ -730,6 +731,8 @@ class VsacPlant:
         self._inertial_momentum_tuple = (tuple(L_N.tolist()) if np.any(L_N != 0.0) else None)
         s.omega_BN_B = self._rate(s.q_BN, s.theta_V, s.theta_V_dot, s.theta_C)
         self.state = s
+        # t_k = t_0 + k dt (not a running sum), the stamps a lockstep graph puts on the wire
+        self._t0, self._k = float(s.t), 0
         for key in self.counts:
             self.counts[key] = 0.0 if key == 'max_impact_speed' else 0
 
@@ -879,8 +882,9 @@ class VsacPlant:
         else:                      # no impact and omega independent of q: the last RK4 stage
             omega = w_last
         applied_acc = [0.0 if stop else a for a, stop in zip(acc, stopped)]
-        self.state = VsacState(s.t + dt, np.array(q), np.array(omega), np.array(theta_V),
-                               np.array(theta_V_dot), np.array(theta_C),
+        self._k += 1
+        self.state = VsacState(self._t0 + self._k * dt, np.array(q), np.array(omega),
+                               np.array(theta_V), np.array(theta_V_dot), np.array(theta_C),
                                np.array(applied_acc), np.array(gimbal_rate))
         self.counts['steps'] += 1
         self.counts['rejected'] += int(report.rejected)
@@ -890,3 +894,91 @@ class VsacPlant:
         self.counts['hinge_saturated'] += report.hinge_saturated
         self.counts['gimbal_saturated'] += report.gimbal_saturated
         return report
+
+
+# ------------------------------------------------------------------ parameters
+def _vector(values, name, size):
+    raw = require(values, name)
+    try:
+        value = np.asarray(raw, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"parameter '{name}' must be a list of numbers, got {raw!r}") from None
+    if value.shape != (size,) or not np.all(np.isfinite(value)):
+        raise ValueError(f"parameter '{name}' must be {size} finite numbers, got "
+                         f'{value.tolist()}')
+    return value
+
+
+def _limit(values, name):
+    """Return a rate/acceleration limit: a number > 0, ``.inf`` for none."""
+    value = float(require(values, name))
+    if not value > 0.0:     # also rejects NaN
+        raise ValueError(f"parameter '{name}' must be > 0 (.inf for no limit), got {value}")
+    return value
+
+
+def vsac_spacecraft_from_parameters(values):
+    """
+    Return the VsacSpacecraft of the flat node parameters.
+
+    The bodies are those of Table 5.1 (:meth:`VsacSpacecraft.hibari`); the
+    parameters choose the SGCMG pyramid (``cmg.skew_angle``, ``cmg.wheel_momentum``,
+    Table 5.2 / Eq. 2.100), the rod numbering ``vsac.rod_azimuths`` (4 angles in the
+    body XY plane [rad]) and the hinge range ``vsac.hinge_limit`` [rad].
+
+    Parameters
+    ----------
+    values : dict
+        Flat parameters (dotted names as in the nodes' YAML).
+
+    """
+    h_w = positive(values, 'cmg.wheel_momentum')
+    beta = positive(values, 'cmg.skew_angle')
+    azimuths = _vector(values, 'vsac.rod_azimuths', NUM_HINGES)
+    limit = positive(values, 'vsac.hinge_limit')
+    spacecraft = build('vsac.rod_azimuths', VsacSpacecraft.hibari, h_w, tuple(azimuths))
+    cmg = build('cmg.skew_angle', CmgArray.pyramid, beta, h_w)
+    return build('vsac.hinge_limit', replace, spacecraft, hinge_limit=limit, cmg=cmg)
+
+
+def vsac_plant_from_parameters(values):
+    """
+    Return the VsacPlant at t = 0 of the flat node parameters.
+
+    Reads the model of :func:`vsac_spacecraft_from_parameters`, ``step_period``,
+    ``integration_substeps``, the limits ``vsac.max_hinge_rate``,
+    ``vsac.max_hinge_acceleration``, ``cmg.max_gimbal_rate``,
+    ``cmg.max_gimbal_acceleration`` (``.inf``: none, as in Sec. 5.2.2) and the
+    initial state ``initial.attitude`` (x, y, z, w), ``initial.hinge_angles``,
+    ``initial.hinge_rates``, ``initial.gimbal_angles`` and the total angular
+    momentum ``initial.inertial_momentum`` (inertial components; the body rate
+    follows from it, Eq. 5.3).
+
+    Parameters
+    ----------
+    values : dict
+        Flat parameters (dotted names as in the nodes' YAML).
+
+    """
+    spacecraft = vsac_spacecraft_from_parameters(values)
+    substeps = require(values, 'integration_substeps')
+    if int(substeps) != substeps or int(substeps) < 1:
+        raise ValueError(f"parameter 'integration_substeps' must be an integer >= 1, "
+                         f'got {substeps}')
+    config = VsacPlantConfig(spacecraft, positive(values, 'step_period'), int(substeps),
+                             max_hinge_rate=_limit(values, 'vsac.max_hinge_rate'),
+                             max_hinge_acceleration=_limit(values, 'vsac.max_hinge_acceleration'),
+                             max_gimbal_rate=_limit(values, 'cmg.max_gimbal_rate'),
+                             max_gimbal_acceleration=_limit(values, 'cmg.max_gimbal_acceleration'))
+    q = build('initial.attitude', quat_normalize, _vector(values, 'initial.attitude', 4))
+    theta_V = _vector(values, 'initial.hinge_angles', NUM_HINGES)
+    if np.any(np.abs(theta_V) > spacecraft.hinge_limit):
+        raise ValueError(f"parameter 'initial.hinge_angles' must lie within "
+                         f"+-'vsac.hinge_limit' = {spacecraft.hinge_limit} rad, "
+                         f'got {theta_V.tolist()}')
+    theta_V_dot = _vector(values, 'initial.hinge_rates', NUM_HINGES)
+    theta_C = _vector(values, 'initial.gimbal_angles', spacecraft.cmg.size)
+    L_N = _vector(values, 'initial.inertial_momentum', 3)
+    plant = VsacPlant(config)
+    plant.reset(plant.initial_state(q, theta_V, theta_V_dot, theta_C), L_N)
+    return plant

@@ -37,6 +37,20 @@ The CMG system is the parameter ``cmg.type``:
   ``velocity``. The wheel joint carries the wheel momentum magnitude h_W [N m s]
   as its ``position`` and h_W_dot [N m] as its ``velocity`` (a wheel angle has no
   use in the model; the steering laws need h_W).
+* ``vsac``: the variable-shape spacecraft of thesis chapter 5 (Fig. 5.1, Tables
+  5.1-5.2: main body, four rods with paddles on driven hinges, an SGCMG pyramid
+  at the centre), the exact multibody model of
+  :class:`cmg_dynamics.multibody.VsacPlant` (momentum (5.3), app. A; zero
+  external torque, so ``plant/disturbance_torque`` is ignored with a warning and
+  ``spacecraft.inertia`` is not used: the inertia follows from the hinge angles).
+  Joints ``hinge1..hinge4`` (theta_V, theta_V_dot) then ``cmg1..cmg4`` (theta_C,
+  theta_C_dot). The command's ``velocity`` holds, for each hinge, the hinge rate
+  to reach at the end of the period (the plant applies the constant acceleration
+  (v - theta_V_dot) / dt over the period, Eq. 5.8's theta_V_ddot) and, for each
+  gimbal, its rate. Limits ``vsac.max_hinge_rate``, ``vsac.max_hinge_acceleration``,
+  ``cmg.max_gimbal_rate``, ``cmg.max_gimbal_acceleration`` (``.inf``: none, the
+  Sec. 5.2.2 study) and the hinge hard stops at +-``vsac.hinge_limit``.
+  ``plant/cmg_torque`` carries the CMG part d(h_c)/dt only.
 
 Equation numbers refer to S. Kawajiri, "Kinematics-Based Attitude Control of a
 Spacecraft with Control Moment Gyros", doctoral thesis, Tokyo Tech, 2018.
@@ -44,6 +58,7 @@ Spacecraft with Control Moment Gyros", doctoral thesis, Tokyo Tech, 2018.
 
 from cmg_dynamics.attitude import quat_normalize
 from cmg_dynamics.cmg_array import CmgArray
+from cmg_dynamics.multibody import NUM_HINGES, vsac_plant_from_parameters, VsacState
 from cmg_dynamics.parameters import build, positive, require
 from cmg_dynamics.plant import (AttitudePlant, cmg_array_from_parameters,
                                 initial_state_from_parameters, plant_config_from_parameters,
@@ -60,12 +75,12 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-CMG_TYPES = ('pyramid', 'array', 'vsdgcmg')
+CMG_TYPES = ('pyramid', 'array', 'vsdgcmg', 'vsac')
 PARAMETERS = (
     ('step_period', 'double', 'control period dt [s], Table 4.4'),
     ('lockstep', 'bool', 'advance only when the command for the current stamp is in'),
     ('spacecraft.inertia', 'double[]', 'J_s, 9 values row-major [kg m^2], Table 4.4'),
-    ('cmg.type', 'string', 'pyramid (Eq. 2.100) | array (n SGCMGs as data) | vsdgcmg'),
+    ('cmg.type', 'string', 'pyramid (Eq. 2.100) | array (n SGCMGs as data) | vsdgcmg | vsac'),
     ('integration_substeps', 'int', 'RK4 steps per control period'),
     ('initial.attitude', 'double[]', 'q^{B/N}(0) as x, y, z, w'),
     ('initial.body_rate', 'double[]', 'omega(0), body components [rad/s]'),
@@ -88,6 +103,12 @@ CMG_GEOMETRY_PARAMETERS = {
         ('cmg.wheel_momentum', 'double', 'h_w of every unit [N m s]'),
     ),
     'vsdgcmg': (),
+    'vsac': (
+        ('cmg.skew_angle', 'double', 'pyramid skew angle beta [rad], Table 5.2'),
+        ('cmg.wheel_momentum', 'double', 'h_w [N m s], Table 5.2: 0.0527'),
+        ('vsac.rod_azimuths', 'double[]', 'azimuths of rods 1-4 in the body XY plane [rad]'),
+        ('vsac.hinge_limit', 'double', 'hinge range +-limit [rad], Sec. 5.2.2: pi/2'),
+    ),
 }
 _SGCMG_LIMITS = (
     ('cmg.max_gimbal_rate', 'double', 'v_m [rad/s], Eq. (4.23)'),
@@ -105,6 +126,17 @@ CMG_PLANT_PARAMETERS = {
         ('initial.gimbal_angles', 'double[]', '[theta_O(0), theta_I(0)] [rad]'),
         ('initial.wheel_momentum', 'double', 'h_W(0) [N m s]'),
     ),
+    'vsac': CMG_GEOMETRY_PARAMETERS['vsac'] + (
+        ('vsac.max_hinge_rate', 'double', '|theta_V_dot| limit [rad/s] (.inf: none)'),
+        ('vsac.max_hinge_acceleration', 'double', '|theta_V_ddot| limit [rad/s^2] (.inf: none)'),
+        ('cmg.max_gimbal_rate', 'double', '|theta_C_dot| limit [rad/s] (.inf: none)'),
+        ('cmg.max_gimbal_acceleration', 'double', '|theta_C_ddot| limit [rad/s^2] (.inf: none)'),
+        ('initial.hinge_angles', 'double[]', 'theta_V(0) [rad]'),
+        ('initial.hinge_rates', 'double[]', 'theta_V_dot(0) [rad/s]'),
+        ('initial.gimbal_angles', 'double[]', 'theta_C(0) [rad]'),
+        ('initial.inertial_momentum', 'double[]', 'total angular momentum L, inertial '
+         'components [N m s] (0: Sec. 5.2.2)'),
+    ),
 }
 DEFAULTS = (('cmg_dynamics', 'spacecraft.param.yaml'), ('cmg_dynamics', 'plant.param.yaml'))
 
@@ -112,6 +144,62 @@ DEFAULTS = (('cmg_dynamics', 'spacecraft.param.yaml'), ('cmg_dynamics', 'plant.p
 def gimbal_names(n):
     """Return the joint names cmg1..cmgN (DESIGN.md section 3)."""
     return [f'cmg{i + 1}' for i in range(n)]
+
+
+def hinge_names():
+    """Return the VSAC joint names hinge1..hinge4 (DESIGN.md section 3)."""
+    return [f'hinge{i + 1}' for i in range(NUM_HINGES)]
+
+
+class VsacJointPlant:
+    """
+    The VSAC plant behind the plant node's joint-rate command (see the module notes).
+
+    Parameters
+    ----------
+    plant : cmg_dynamics.multibody.VsacPlant
+        The multibody plant; its ``state`` is this object's state.
+
+    """
+
+    def __init__(self, plant):
+        self.plant = plant
+        self.config = plant.config
+        self.counts = plant.counts
+
+    @property
+    def state(self):
+        """Return the VsacState."""
+        return self.plant.state
+
+    def step(self, rates, disturbance=None):
+        """
+        Advance one period with the joint rates [hinge rates at t + dt, gimbal rates].
+
+        Parameters
+        ----------
+        rates : array_like, shape (4 + n,)
+            Hinge rates to reach at the end of the period [rad/s], then gimbal rates
+            [rad/s]; non-finite values are rejected by the plant (safe command).
+        disturbance : array_like, shape (3,), optional
+            Unused: the model has no external torque.
+
+        """
+        s = self.plant.state
+        rates = np.asarray(rates, dtype=float).ravel()
+        size = NUM_HINGES + s.theta_C.size
+        if rates.shape != (size,):
+            rates = np.full(size, np.nan)
+        dt = self.config.step_period
+        return self.plant.step((rates[:NUM_HINGES] - s.theta_V_dot) / dt, rates[NUM_HINGES:])
+
+    def cmg_momentum(self):
+        """Return h_c(theta_C), Eq. (2.100) [N m s]."""
+        return self.config.spacecraft.cmg.momentum(self.plant.state.theta_C)
+
+    def inertial_momentum(self):
+        """Return the total angular momentum, inertial components [N m s]."""
+        return self.plant.momentum_inertial()
 
 
 def cmg_type(values):
@@ -165,16 +253,18 @@ def _substeps(values):
 
 def plant_from_parameters(values, kind):
     """
-    Return the plant core (AttitudePlant or VsdgcmgPlant) of a ``cmg.type`` at t = 0.
+    Return the plant core (AttitudePlant, VsdgcmgPlant, VsacJointPlant) of a ``cmg.type``.
 
     Parameters
     ----------
     values : dict
         Flat parameters (PARAMETERS and ``CMG_PLANT_PARAMETERS[kind]``).
     kind : str
-        'pyramid', 'array' or 'vsdgcmg'.
+        'pyramid', 'array', 'vsdgcmg' or 'vsac'.
 
     """
+    if kind == 'vsac':
+        return VsacJointPlant(vsac_plant_from_parameters(values))
     if kind == 'pyramid':      # unchanged: the graph must equal cmg_guidance.scenario
         config = plant_config_from_parameters(values)
         return AttitudePlant(config, initial_state_from_parameters(values, config))
@@ -212,8 +302,23 @@ def plant_from_parameters(values, kind):
 
 
 def joint_names(kind, n):
-    """Return the joint names of a CMG system: cmg1..cmgN, or outer, inner, wheel."""
-    return list(VSDGCMG_JOINT_NAMES) if kind == 'vsdgcmg' else gimbal_names(n)
+    """
+    Return the joint names of a CMG system.
+
+    Parameters
+    ----------
+    kind : str
+        ``cmg.type``: cmg1..cmgN (SGCMGs), outer, inner, wheel (vsdgcmg), or
+        hinge1..hinge4 then cmg1..cmgM (vsac).
+    n : int
+        Number of joints (all of them, hinges included).
+
+    """
+    if kind == 'vsdgcmg':
+        return list(VSDGCMG_JOINT_NAMES)
+    if kind == 'vsac':
+        return hinge_names() + gimbal_names(n - NUM_HINGES)
+    return gimbal_names(n)
 
 
 def joint_values(state):
@@ -226,6 +331,9 @@ def joint_values(state):
     if isinstance(state, VsdgcmgState):
         return [float(state.theta[0]), float(state.theta[1]), float(state.h_W)], \
             [float(v) for v in state.u]
+    if isinstance(state, VsacState):
+        return (state.theta_V.tolist() + state.theta_C.tolist(),
+                state.theta_V_dot.tolist() + state.theta_C_dot.tolist())
     return state.theta.tolist(), state.theta_dot.tolist()
 
 
@@ -251,7 +359,10 @@ class PlantNode(Node):
         self._lockstep = bool(values['lockstep'])
         self._step_ns = int(round(config.step_period * 1e9))
         self._k = 0
-        n = 3 if self._kind == 'vsdgcmg' else config.cmg.size
+        if self._kind == 'vsac':
+            n = NUM_HINGES + config.spacecraft.cmg.size
+        else:
+            n = 3 if self._kind == 'vsdgcmg' else config.cmg.size
         self._names = joint_names(self._kind, n)
         self._timeout_ns = int(values['command_timeout'] * 1e9)
         self._diag_steps = max(1, int(round(values['diagnostics_period'] / config.step_period)))
@@ -281,7 +392,13 @@ class PlantNode(Node):
         else:
             self.create_timer(config.step_period, self._on_realtime_step)
         mode = 'lockstep' if self._lockstep else 'realtime'
-        if self._kind == 'vsdgcmg':
+        if self._kind == 'vsac':
+            s = self._plant.state
+            self.get_logger().info(
+                f'plant ready ({mode}): vsac {config.spacecraft.cmg!r}, hinge limit '
+                f'{config.spacecraft.hinge_limit} rad, dt {config.step_period} s, '
+                f'omega(0) {s.omega_BN_B.tolist()} rad/s, joints {self._names}')
+        elif self._kind == 'vsdgcmg':
             self.get_logger().info(
                 f'plant ready ({mode}): vsdgcmg {config!r}, h_W(0) {self._plant.state.h_W} '
                 f'N m s, joints {self._names}')
@@ -301,6 +418,10 @@ class PlantNode(Node):
         torque = np.array([msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z])
         if not np.all(np.isfinite(torque)):
             self.get_logger().warning('disturbance torque with non-finite values ignored')
+            return
+        if self._kind == 'vsac':
+            self.get_logger().warning('disturbance torque ignored: the vsac model has no '
+                                      'external torque', throttle_duration_sec=10.0)
             return
         self._disturbance = torque
 
@@ -405,12 +526,18 @@ class PlantNode(Node):
                                   hardware_id=f'cmg_{self._kind}')
         if counts['rejected'] or self._timeouts:
             status.level = DiagnosticStatus.WARN
-        if self._kind == 'vsdgcmg':
-            limited = f"{counts['wheel_floor']} wheel-momentum floor"
+        if self._kind == 'vsac':
+            status.message = (f"{counts['hinge_stops']} hinge stops, "
+                              f"{counts['hinge_saturated']} hinge / "
+                              f"{counts['gimbal_saturated']} gimbal saturations, "
+                              f"{counts['rejected']} rejected commands")
         else:
-            limited = f"{counts['acceleration_saturated']} acceleration"
-        status.message = (f"{counts['rate_saturated']} rate / {limited} saturations, "
-                          f"{counts['rejected']} rejected commands")
+            if self._kind == 'vsdgcmg':
+                limited = f"{counts['wheel_floor']} wheel-momentum floor"
+            else:
+                limited = f"{counts['acceleration_saturated']} acceleration"
+            status.message = (f"{counts['rate_saturated']} rate / {limited} saturations, "
+                              f"{counts['rejected']} rejected commands")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in counts.items()]
         status.values.append(KeyValue(key='inertial_momentum_norm',
                                       value=f'{np.linalg.norm(momentum):.9e}'))

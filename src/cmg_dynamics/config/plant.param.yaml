@@ -7,9 +7,15 @@
       body_rate: [0.0, 0.0, 0.0]           # [rad/s] omega(0) = 0
       gimbal_angles: [0.0, 0.0, 0.0, 0.0]  # [rad] theta_0 = 0 (vsdgcmg: [theta_O, theta_I])
       wheel_momentum: 0.1                  # [N m s] vsdgcmg only: h_W(0), Sec. 3.3
+      hinge_angles: [0.0, 0.0, 0.0, 0.0]   # [rad] vsac only: theta_V(0)
+      hinge_rates: [0.0, 0.0, 0.0, 0.0]    # [rad/s] vsac only: theta_V_dot(0)
+      inertial_momentum: [0.0, 0.0, 0.0]   # [N m s] vsac only: total momentum (body rate follows)
     cmg:                             # vsdgcmg only (cmg.type: vsdgcmg)
       max_wheel_momentum_rate: 0.1   # [N m] |h_W_dot| limit; not in the thesis (own choice)
       min_wheel_momentum: 0.001      # [N m s] h_W > 0 at all times (Sec. 3.2)
+    vsac:                            # vsac only (cmg.type: vsac); .inf = no limit (Sec. 5.2.2)
+      max_hinge_rate: .inf           # [rad/s]
+      max_hinge_acceleration: .inf   # [rad/s^2]
     command_timeout: 0.1             # [s] realtime mode: hold zero gimbal rates after this
     heartbeat_period: 0.25           # [s] wall time; lockstep: re-publish state while waiting
     clock_period: 0.1                # [s] simulated time between /clock messages (10 Hz: three

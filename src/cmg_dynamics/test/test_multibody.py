@@ -295,3 +295,68 @@ def test_invalid_configuration_and_state_are_rejected():
         plant.reset(plant.initial_state(theta_C=[np.nan, 0, 0, 0]))
     with pytest.raises(ValueError, match='inertial_momentum'):
         plant.reset(None, [0.0, np.nan, 0.0])
+
+
+def vsac_values(**overrides):
+    """Return the flat plant parameters of a vsac (package YAML defaults + overrides)."""
+    from cmg_dynamics.ros_node import package_defaults
+    values = package_defaults(('cmg_dynamics', 'spacecraft.param.yaml'),
+                              ('cmg_dynamics', 'plant.param.yaml'))
+    values.update({'cmg.type': 'vsac', 'cmg.wheel_momentum': HIBARI_WHEEL_MOMENTUM,
+                   'cmg.max_gimbal_rate': np.inf, 'cmg.max_gimbal_acceleration': np.inf})
+    values.update(overrides)
+    return values
+
+
+def test_vsac_plant_from_parameters_is_the_table_5_1_plant_with_zero_momentum():
+    from cmg_dynamics.multibody import vsac_plant_from_parameters
+    theta_C = [np.pi / 3, -0.19, np.pi / 3, -0.19]
+    plant = vsac_plant_from_parameters(vsac_values(**{'initial.gimbal_angles': theta_C}))
+    np.testing.assert_array_equal(plant.config.spacecraft.inertia(np.zeros(4)),
+                                  SC.inertia(np.zeros(4)))
+    assert plant.config.max_hinge_rate == np.inf and plant.config.step_period == 0.01
+    # zero total momentum: the body turns against h_c(theta_C(0)), Eq. (5.3)
+    np.testing.assert_allclose(plant.momentum_body(), 0.0, atol=1e-15)
+    assert np.linalg.norm(plant.state.omega_BN_B) > 1e-3
+    folded = vsac_plant_from_parameters(vsac_values(**{
+        'initial.hinge_angles': [LIMIT, -LIMIT, LIMIT, -LIMIT]}))
+    assert folded.config.spacecraft.inertia(folded.state.theta_V)[2, 2] == pytest.approx(
+        1.6362, abs=1e-4)
+
+
+@pytest.mark.parametrize('name, value, message', [
+    ('initial.hinge_angles', [0.0, 1.6, 0.0, 0.0], "within +-'vsac.hinge_limit'"),
+    ('initial.hinge_rates', [0.0, np.nan, 0.0, 0.0], 'must be 4 finite numbers'),
+    ('vsac.max_hinge_acceleration', 0.0, '> 0 (.inf for no limit)'),
+    ('cmg.max_gimbal_rate', np.nan, '> 0 (.inf for no limit)'),
+    ('vsac.hinge_limit', -1.0, 'finite number > 0'),
+    ('vsac.rod_azimuths', [0.0, 1.0], 'must be 4 finite numbers'),
+    ('initial.inertial_momentum', [0.0, 0.0], 'must be 3 finite numbers'),
+    ('integration_substeps', 0, 'integer >= 1'),
+])
+def test_vsac_plant_parameters_are_validated_naming_the_parameter(name, value, message):
+    from cmg_dynamics.multibody import vsac_plant_from_parameters
+    with pytest.raises(ValueError, match=f"parameter '{name}'") as error:
+        vsac_plant_from_parameters(vsac_values(**{name: value}))
+    assert message in str(error.value)
+
+
+def test_vsac_joint_command_is_the_hinge_rate_at_the_end_of_the_period():
+    from cmg_dynamics.multibody import vsac_plant_from_parameters
+    from cmg_dynamics.plant_node import joint_names, joint_values, VsacJointPlant
+    plant = VsacJointPlant(vsac_plant_from_parameters(vsac_values()))
+    assert joint_names('vsac', 8) == ['hinge1', 'hinge2', 'hinge3', 'hinge4',
+                                      'cmg1', 'cmg2', 'cmg3', 'cmg4']
+    rates = [0.01, -0.02, 0.0, 0.03, 0.1, -0.1, 0.2, 0.0]
+    report = plant.step(rates)
+    assert not report.rejected
+    position, velocity = joint_values(plant.state)
+    np.testing.assert_allclose(velocity, rates, rtol=0, atol=1e-17)
+    np.testing.assert_allclose(position[:4], 0.5 * np.array(rates[:4]) * DT, atol=1e-17)
+    h_before = plant.cmg_momentum()
+    for bad in ([np.nan] * 8, [0.0] * 7):
+        report = plant.step(bad)     # safe command: hinges stop, gimbals hold
+        assert report.rejected
+        np.testing.assert_array_equal(plant.state.theta_V_dot, 0.0)
+        np.testing.assert_array_equal(plant.cmg_momentum(), h_before)
+    np.testing.assert_allclose(plant.inertial_momentum(), 0.0, atol=1e-15)

@@ -20,11 +20,16 @@ controller and steering of t_k), and the maneuver status on change and every
 ``status_period``. Targets (geometry_msgs/QuaternionStamped) are validated: NaN,
 inf and zero-norm quaternions are rejected with a reason in the status and the
 log; non-unit ones are normalized with a warning. A new target replaces the old.
+
+The open-loop planners (coasting, minimum_time, quasi_minimum_time) plan for the
+SGCMG pyramid of ``cmg.*``; with another ``cmg.type`` (array, vsdgcmg, vsac) only
+``planner: feedback`` is accepted (the reference is then the target itself), and
+the pyramid parameters are not read.
 """
 
 from cmg_dynamics.lockstep import StampJoin
 from cmg_dynamics.plant import plant_config_from_parameters
-from cmg_dynamics.plant_node import gimbal_names
+from cmg_dynamics.plant_node import cmg_type, gimbal_names
 from cmg_dynamics.ros_node import (declare_parameters, LATCHED_QOS, LOOP_QOS, ns_to_stamp,
                                    package_defaults, run_node, stamp_to_ns)
 from cmg_guidance.maneuver import (guidance_config_from_parameters, ManeuverGuidance,
@@ -40,6 +45,7 @@ from sensor_msgs.msg import JointState
 PARAMETERS = (
     ('step_period', 'double', 'control period dt [s] (must equal the plant)'),
     ('lockstep', 'bool', 'compute the outputs for t_{k+1} once state(t_k) and joints are in'),
+    ('cmg.type', 'string', 'pyramid: every planner; array | vsdgcmg | vsac: feedback only'),
     ('spacecraft.inertia', 'double[]', 'J_s, 9 values row-major [kg m^2]'),
     ('cmg.skew_angle', 'double', 'pyramid skew angle beta [rad], Eq. (2.100)'),
     ('cmg.wheel_momentum', 'double', 'h_w [N m s], Eq. (2.100)'),
@@ -87,15 +93,22 @@ class GuidanceNode(Node):
     def __init__(self):
         super().__init__('maneuver_guidance')
         values = declare_parameters(self, PARAMETERS, package_defaults(*DEFAULTS))
-        plant_config = plant_config_from_parameters(values)
+        kind = cmg_type(values)
         config = guidance_config_from_parameters(values)
-        self._guidance = ManeuverGuidance(config, make_planners(values, plant_config))
+        if kind == 'pyramid':
+            planners = make_planners(values, plant_config_from_parameters(values))
+        elif config.planner != 'feedback':
+            raise ValueError(f"parameter 'planner': {config.planner!r} plans for the SGCMG "
+                             f"pyramid; with cmg.type {kind!r} use 'feedback'")
+        else:
+            planners = {}
+        self._guidance = ManeuverGuidance(config, planners)
         if not values['status_period'] > 0.0:
             raise ValueError(f"parameter 'status_period' must be > 0, got "
                              f"{values['status_period']}")
         self._status_steps = max(1, int(round(values['status_period'] / config.step_period)))
         self._lockstep = bool(values['lockstep'])
-        self._names = gimbal_names(plant_config.cmg.size)
+        self._names = gimbal_names(4)   # feedforward only comes from the pyramid planners
         self._join = StampJoin(('state', 'joints'))
         self._latest_joints = None
         self._cache = []

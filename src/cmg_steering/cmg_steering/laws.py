@@ -32,6 +32,7 @@ parameters it reads and a factory from the flat parameter dict (the nodes' YAML)
 ``vsdgcmg_ik``            (3.4)-(3.26)           vsdgcmg
 ``solution_switching``    (3.1)-(3.36)           vsdgcmg
 ``tsukahara``             (B.121)-(B.126)        vsdgcmg
+``vsac_wsr``              (5.8)-(5.11)           vsac
 ========================  =====================  ==================
 
 ``control_law`` (any CMG system): ``quaternion_feedback`` (B.53),
@@ -42,6 +43,10 @@ given by gimbal axes and reference momentum directions as data) or ``vsdgcmg``
 (one variable-speed double-gimbal CMG, Eqs. 2.137-2.139). For the VSDGCMG the
 joint positions are [theta_O, theta_I, h_W]: the wheel joint carries the wheel
 momentum magnitude h_W [N m s] as its position and h_W_dot [N m] as its velocity.
+A ``vsac`` is the chapter-5 variable-shape spacecraft (four paddle hinges and an
+SGCMG pyramid, :class:`cmg_dynamics.multibody.VsacSpacecraft`): joints hinge1..4
+then cmg1..4; its command holds the hinge rates to reach at the end of the period
+(theta_V_dot + theta_V_ddot dt) and the gimbal rates.
 """
 
 from dataclasses import dataclass
@@ -49,6 +54,7 @@ import math
 import types
 
 from cmg_dynamics.cmg_array import CmgArray
+from cmg_dynamics.multibody import NUM_HINGES, VsacSpacecraft
 from cmg_dynamics.parameters import build, positive, require
 from cmg_dynamics.plant import validate_inertia
 from cmg_dynamics.vsdgcmg import wheel_momentum_vector
@@ -56,17 +62,18 @@ from cmg_steering import attitude_law, steering_law
 from cmg_steering.sgcmg_laws import IkslSteering, WsrSteering
 from cmg_steering.sliding_mode import SlidingModeController
 from cmg_steering.steering_law import cmg_torque_command, steer, SteeringCommand
+from cmg_steering.vsac_steering import VsacSteering
 from cmg_steering.vsdgcmg_steering import (SolutionSwitchingSteering, TSUKAHARA_DECISIONS,
                                            TsukaharaSteering, VsdgcmgIkSteering)
 
 import numpy as np
 
-CMG_SYSTEMS = ('pyramid', 'array', 'vsdgcmg')
+CMG_SYSTEMS = ('pyramid', 'array', 'vsdgcmg', 'vsac')
 SGCMG_SYSTEMS = ('pyramid', 'array')
 
 
 def cmg_system_kind(values):
-    """Return the validated ``cmg.type`` parameter: 'pyramid', 'array' or 'vsdgcmg'."""
+    """Return the validated ``cmg.type``: 'pyramid', 'array', 'vsdgcmg' or 'vsac'."""
     kind = str(require(values, 'cmg.type'))
     if kind not in CMG_SYSTEMS:
         raise ValueError(f"parameter 'cmg.type': unknown CMG system {kind!r}; choose one of "
@@ -82,15 +89,19 @@ class CmgSystem:
     Attributes
     ----------
     kind : str
-        'pyramid', 'array' or 'vsdgcmg'.
+        'pyramid', 'array', 'vsdgcmg' or 'vsac'.
     array : cmg_dynamics.cmg_array.CmgArray or None
         The SGCMG array (h_c of Eq. 2.100, A of Eq. 2.101) for 'pyramid' and
-        'array'; None for 'vsdgcmg' (its model is Eqs. 2.137-2.138).
+        'array'; None for 'vsdgcmg' (its model is Eqs. 2.137-2.138); for 'vsac'
+        the spacecraft's pyramid.
+    spacecraft : cmg_dynamics.multibody.VsacSpacecraft or None
+        The multibody model of a 'vsac' (H_omega, H_thetaV of Eqs. A.24-A.25).
 
     """
 
     kind: str
     array: CmgArray = None
+    spacecraft: VsacSpacecraft = None
 
     def __post_init__(self):
         if self.kind not in CMG_SYSTEMS:
@@ -101,10 +112,21 @@ class CmgSystem:
             raise ValueError('a pyramid must be built by CmgArray.pyramid')
         if self.kind == 'vsdgcmg' and self.array is not None:
             raise ValueError('a vsdgcmg has no SGCMG array')
+        if (self.kind == 'vsac') != (self.spacecraft is not None):
+            raise ValueError('a vsac (and only a vsac) needs its VsacSpacecraft')
+        if self.kind == 'vsac':
+            if not isinstance(self.spacecraft, VsacSpacecraft):
+                raise ValueError('spacecraft must be a VsacSpacecraft')
+            if self.array is None:
+                object.__setattr__(self, 'array', self.spacecraft.cmg)
+            if self.array is not self.spacecraft.cmg:
+                raise ValueError("a vsac's array is its spacecraft's pyramid")
 
     @property
     def size(self):
-        """Return the number of joints: n gimbals, or 3 (outer, inner, wheel)."""
+        """Return the number of joints: n gimbals, 3 (outer, inner, wheel), 4 + n (vsac)."""
+        if self.kind == 'vsac':
+            return NUM_HINGES + self.array.size
         return 3 if self.array is None else self.array.size
 
 
@@ -212,12 +234,12 @@ def _build_tsukahara(values, system):
                                                   ('inner', 'folded')))
 
 
-def _steer_jacobian(law, system, u_r, omega, position, feedforward, t):
+def _steer_jacobian(law, system, u_r, omega, position, feedforward, t, velocity):
     """Pseudo-inverse family: the existing :func:`steering_law.steer` (same bits)."""
     return steer(law, system.array, u_r, omega, position, feedforward, t)
 
 
-def _steer_iksl(law, system, u_r, omega, position, feedforward, t):
+def _steer_iksl(law, system, u_r, omega, position, feedforward, t, velocity):
     """IKSL (B.87)-(B.120) on tau_r = -u_r - omega~ h_c (B.52)."""
     tau_r = cmg_torque_command(u_r, omega, system.array.momentum(position))
     out = law.rates(position, tau_r, t)
@@ -237,7 +259,7 @@ def vsdgcmg_singularity_measure(theta_I):
     return abs(math.cos(theta_I))
 
 
-def _steer_vsdgcmg(law, system, u_r, omega, position, feedforward, t):
+def _steer_vsdgcmg(law, system, u_r, omega, position, feedforward, t, velocity):
     """VSDGCMG laws on tau_r = -u_r - omega~ h_W (B.52); position = [theta_O, theta_I, h_W]."""
     theta_O, theta_I, h_W = (float(v) for v in position)
     tau_r = cmg_torque_command(u_r, omega, wheel_momentum_vector(theta_O, theta_I, h_W))
@@ -246,6 +268,58 @@ def _steer_vsdgcmg(law, system, u_r, omega, position, feedforward, t):
         return SteeringCommand(np.array(feedforward, dtype=float), tau_r, measure, 0.0, True)
     out = law.rates(np.asarray(position[:2], dtype=float), h_W, tau_r, t)
     return SteeringCommand(out.u, tau_r, measure, 0.0, False)
+
+
+def _build_vsac_wsr(values, system):
+    prefix = 'vsac_wsr'
+    weights = _floats(values, f'{prefix}.weights')
+    if len(weights) != system.size:
+        raise ValueError(f"parameter '{prefix}.weights' must have one weight per joint "
+                         f'({NUM_HINGES} hinges, then {system.array.size} gimbals), '
+                         f'got {len(weights)}')
+    if not all(w > 0.0 for w in weights):
+        raise ValueError(f"parameter '{prefix}.weights' must all be > 0 (W of Eq. 5.9), "
+                         f'got {list(weights)}')
+    return build(f'{prefix}.weights', VsacSteering, weights=weights,
+                 lambda0=_non_negative(values, f'{prefix}.lambda0'),
+                 mu=_non_negative(values, f'{prefix}.mu'),
+                 epsilon0=_non_negative(values, f'{prefix}.epsilon0'),
+                 jitter_frequency=_non_negative(values, f'{prefix}.jitter_frequency'),
+                 jitter_phases=_floats(values, f'{prefix}.jitter_phases', 3),
+                 hinge_limit=system.spacecraft.hinge_limit,
+                 hinge_braking=positive(values, f'{prefix}.hinge_braking'),
+                 step_period=positive(values, 'step_period'),
+                 hinge_rate_damping=_non_negative(values, f'{prefix}.hinge_rate_damping'),
+                 num_hinges=NUM_HINGES)
+
+
+def _steer_vsac(law, system, u_r, omega, position, feedforward, t, velocity):
+    """
+    VSAC + CMG weighted SR (5.8)-(5.11) on T_r = u_r; joints = [hinges, gimbals].
+
+    L_g of Eq. (5.3) is evaluated from the state (as the in-process
+    :func:`cmg_steering.vsac_scenarios.run_case`). The command holds the hinge
+    rates theta_V_dot + theta_V_ddot dt and the gimbal rates; ``torque_request``
+    is the internal momentum rate asked of hinges and CMGs, H_VC x = -b (5.8);
+    ``singularity_measure`` is det(H_VC H_VC^T), the thesis' "condition number".
+    """
+    spacecraft = system.spacecraft
+    theta_V = np.asarray(position[:NUM_HINGES], dtype=float)
+    theta_C = np.asarray(position[NUM_HINGES:], dtype=float)
+    H_omega, H_thetaV = spacecraft.momentum_matrices(theta_V)
+    h_c, A = system.array.momentum_and_jacobian(theta_C)
+    if len(feedforward):
+        H = np.hstack([H_thetaV, A])
+        return SteeringCommand(np.array(feedforward, dtype=float), np.zeros(3),
+                               float(np.linalg.det(H @ H.T)), 0.0, True)
+    if velocity is None or len(velocity) != len(position):
+        raise ValueError('the vsac law needs the joint velocities (hinge rates)')
+    theta_V_dot = np.asarray(velocity[:NUM_HINGES], dtype=float)
+    L_g = H_omega @ omega + H_thetaV @ theta_V_dot + h_c               # Eq. (5.3)
+    out = law.command(t, u_r, omega, H_omega, H_thetaV, A, L_g, theta_V, theta_V_dot)
+    rates = np.concatenate([theta_V_dot + out.theta_V_ddot * law.step_period,
+                            out.theta_C_dot])
+    return SteeringCommand(rates, -out.demand, out.condition, out.regularization, False)
 
 
 @dataclass(frozen=True)
@@ -267,7 +341,8 @@ class LawSpec:
         ``factory(values, system)`` (steering) or ``factory(values)`` (control)
         returning the core object(s).
     adapter : callable or None
-        Steering only: ``adapter(law, system, u_r, omega, position, feedforward, t)``
+        Steering only: ``adapter(law, system, u_r, omega, position, feedforward, t,
+        velocity)``
         returning a :class:`cmg_steering.steering_law.SteeringCommand`.
 
     """
@@ -297,6 +372,20 @@ _WSR_PARAMETERS = (
     ('wsr.jitter_frequency', 'double', 'jitter frequency of Eq. (B.76) [rad/s]'),
     ('wsr.jitter_phases', 'double[]', 'jitter phases of Eq. (B.76) [rad]'),
     ('wsr.normalized', 'bool', 'm and lambda from A / h_w'),
+)
+_VSAC_WSR_PARAMETERS = (
+    ('step_period', 'double', 'control period dt [s] (hinge rate = theta_V_dot + a dt)'),
+    ('vsac_wsr.weights', 'double[]', 'diag(W) of Eq. (5.9), hinges then gimbals, Sec. 5.2.2: '
+     '1e4 x 4, 1 x 4'),
+    ('vsac_wsr.lambda0', 'double', 'lambda0 of Eq. (5.10), Table 5.3: 1e-5'),
+    ('vsac_wsr.mu', 'double', 'mu of Eq. (5.10), Table 5.3: 1e5'),
+    ('vsac_wsr.epsilon0', 'double', 'jitter amplitude of E (5.10), Table 5.3: 0.01'),
+    ('vsac_wsr.jitter_frequency', 'double', 'jitter frequency [rad/s], Table 5.3: 2 pi'),
+    ('vsac_wsr.jitter_phases', 'double[]', 'jitter phases [rad], Table 5.3: (i-1)/3'),
+    ('vsac_wsr.hinge_braking', 'double', 'a_b: a hinge can always stop at its limit with '
+     'this deceleration [rad/s^2] (not in the thesis)'),
+    ('vsac_wsr.hinge_rate_damping', 'double', 'k_v of the null-space hinge-rate damping '
+     '[1/s]; 0: the literal thesis law'),
 )
 _STEP = ('step_period', 'double', 'control period = Delta t of the IK law [s]')
 _IKSL_PARAMETERS = (
@@ -338,6 +427,8 @@ STEERING_LAWS = types.MappingProxyType({spec.name: spec for spec in (
             _build_solution_switching, _steer_vsdgcmg),
     LawSpec('tsukahara', '(B.121)-(B.126)', ('vsdgcmg',), _TSUKAHARA_PARAMETERS,
             _build_tsukahara, _steer_vsdgcmg),
+    LawSpec('vsac_wsr', '(5.8)-(5.11)', ('vsac',), _VSAC_WSR_PARAMETERS, _build_vsac_wsr,
+            _steer_vsac),
 )})
 
 
@@ -387,7 +478,7 @@ class SteeringLaw:
         The CMG system it drives.
     core : object
         The law (SgcmgSteering, WsrSteering, IkslSteering, VsdgcmgIkSteering,
-        SolutionSwitchingSteering or TsukaharaSteering).
+        SolutionSwitchingSteering, TsukaharaSteering or VsacSteering).
 
     """
 
@@ -404,7 +495,7 @@ class SteeringLaw:
         if reset is not None:
             reset()
 
-    def command(self, u_r, omega, position, feedforward, t):
+    def command(self, u_r, omega, position, feedforward, t, velocity=None):
         """
         Return the SteeringCommand of one control period.
 
@@ -415,16 +506,18 @@ class SteeringLaw:
         omega : numpy.ndarray, shape (3,)
             Body rate [rad/s].
         position : numpy.ndarray, shape (n,)
-            Joint positions: gimbal angles [rad], or [theta_O, theta_I, h_W] for a
-            VSDGCMG [rad, rad, N m s].
+            Joint positions: gimbal angles [rad], [theta_O, theta_I, h_W] for a
+            VSDGCMG [rad, rad, N m s], or [theta_V, theta_C] for a vsac [rad].
         feedforward : numpy.ndarray, shape (n,) or (0,)
             Feedforward joint rates; when non-empty they are commanded as they are.
         t : float
             Time [s] (jitter of Eq. B.76, time since switching of Eqs. 3.35-3.36).
+        velocity : numpy.ndarray, shape (n,), optional
+            Joint velocities (the vsac law needs the hinge rates).
 
         """
         adapter = STEERING_LAWS[self.name].adapter
-        return adapter(self.core, self.system, u_r, omega, position, feedforward, t)
+        return adapter(self.core, self.system, u_r, omega, position, feedforward, t, velocity)
 
 
 def steering_law_from_parameters(values, system):

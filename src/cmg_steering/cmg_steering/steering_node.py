@@ -20,7 +20,10 @@ array or vsdgcmg; the same parameter and geometry the plant reads): Moore-Penros
 (B.78), SR / GSR (B.66)-(B.77), WSR (B.85)-(B.86), IKSL (B.87)-(B.120) for SGCMGs;
 the plain IK law (3.4)-(3.26), solution switching (3.1)-(3.36) and Tsukahara's law
 (B.121)-(B.126) for a VSDGCMG, whose command is u = [theta_O_dot, theta_I_dot,
-h_W_dot] and whose joint positions are [theta_O, theta_I, h_W]. An unknown law or
+h_W_dot] and whose joint positions are [theta_O, theta_I, h_W]; the VSAC + CMG
+weighted SR law (5.8)-(5.11) for the chapter-5 spacecraft (``cmg.type: vsac``,
+joints hinge1..4 then cmg1..4, command = hinge rates at the end of the period and
+gimbal rates; see :mod:`cmg_dynamics.plant_node`). An unknown law or
 one not available for the system stops the node at start-up (exit code 2) with a
 message naming ``steering_law``.
 
@@ -34,6 +37,7 @@ doctoral thesis, Tokyo Tech, 2018.
 """
 
 from cmg_dynamics.lockstep import StampJoin
+from cmg_dynamics.multibody import vsac_spacecraft_from_parameters
 from cmg_dynamics.plant_node import (CMG_GEOMETRY_PARAMETERS, joint_names,
                                      sgcmg_array_from_parameters)
 from cmg_dynamics.ros_node import (declare_parameters, LOOP_QOS, package_defaults, run_node,
@@ -50,9 +54,9 @@ from sensor_msgs.msg import JointState
 PARAMETERS = (
     ('lockstep', 'bool', 'compute the command for t only when all inputs for t are in'),
     ('use_feedforward', 'bool', 'lockstep: also wait for guidance/feedforward each period'),
-    ('cmg.type', 'string', 'pyramid | array | vsdgcmg (as the plant)'),
+    ('cmg.type', 'string', 'pyramid | array | vsdgcmg | vsac (as the plant)'),
     ('steering_law', 'string', 'gsr | sr | moore_penrose | wsr | iksl (SGCMG); '
-     'vsdgcmg_ik | solution_switching | tsukahara (VSDGCMG)'),
+     'vsdgcmg_ik | solution_switching | tsukahara (VSDGCMG); vsac_wsr (VSAC)'),
 )
 DEFAULTS = (('cmg_dynamics', 'spacecraft.param.yaml'),
             ('cmg_steering', 'steering.param.yaml'))
@@ -77,12 +81,17 @@ class SteeringNode(Node):
         spec = steering_law_spec(str(values['steering_law']), kind)
         values.update(declare_parameters(
             self, _unique(CMG_GEOMETRY_PARAMETERS[kind] + spec.parameters), defaults))
-        array = None if kind == 'vsdgcmg' else sgcmg_array_from_parameters(values, kind)
-        self._system = CmgSystem(kind, array)
+        if kind == 'vsac':
+            self._system = CmgSystem(kind, spacecraft=vsac_spacecraft_from_parameters(values))
+        else:
+            array = None if kind == 'vsdgcmg' else sgcmg_array_from_parameters(values, kind)
+            self._system = CmgSystem(kind, array)
+        array = self._system.array
         self._steering = steering_law_from_parameters(values, self._system)
-        # VSDGCMG laws run on t_k = k dt as the in-process chapter-3 run; the SGCMG laws
-        # on the stamp in seconds as cmg_guidance.scenario (both bit-for-bit).
-        self._step_period = float(values['step_period']) if kind == 'vsdgcmg' else None
+        # VSDGCMG and VSAC laws run on t_k = k dt as the in-process chapter-3 / chapter-5
+        # runs; the SGCMG laws on the stamp in seconds as cmg_guidance.scenario.
+        self._step_period = (float(values['step_period']) if kind in ('vsdgcmg', 'vsac')
+                             else None)
         self._lockstep = bool(values['lockstep'])
         self._names = joint_names(kind, self._system.size)
         inputs = ['torque', 'state', 'joints']
@@ -102,7 +111,7 @@ class SteeringNode(Node):
                                  lambda m: self._on_input('joints', m), LOOP_QOS)
         self.create_subscription(JointState, 'guidance/feedforward',
                                  lambda m: self._on_input('feedforward', m), LOOP_QOS)
-        target = kind if array is None else repr(array)
+        target = kind if kind == 'vsdgcmg' else f'{kind} {array!r}'
         self.get_logger().info(f'steering ready: {self._steering.name} '
                                f'{self._steering.core!r} on {target}')
 
@@ -134,6 +143,7 @@ class SteeringNode(Node):
         w = state.twist.twist.angular
         omega = np.array([w.x, w.y, w.z])
         theta = np.asarray(joints.position, dtype=float)
+        theta_dot = np.asarray(joints.velocity, dtype=float)
         size = self._system.size
         feedforward = np.zeros(0)
         ff_msg = inputs.get('feedforward')
@@ -142,8 +152,12 @@ class SteeringNode(Node):
         reason = ''
         if theta.shape != (size,):
             reason = f'joint state has {theta.size} positions, expected {size}'
+        elif theta_dot.shape != (size,) and (theta_dot.size or self._system.kind == 'vsac'):
+            reason = f'joint state has {theta_dot.size} velocities, expected {size}'
+        elif joints.name and list(joints.name) != self._names:
+            reason = f'joint names {list(joints.name)} != {self._names}'
         elif not (np.all(np.isfinite(u_r)) and np.all(np.isfinite(omega))
-                  and np.all(np.isfinite(theta))):
+                  and np.all(np.isfinite(theta)) and np.all(np.isfinite(theta_dot))):
             reason = 'non-finite torque command or state'
         elif feedforward.size not in (0, size) or not np.all(np.isfinite(feedforward)):
             reason = f'invalid feedforward ({feedforward.size} rates)'
@@ -153,7 +167,8 @@ class SteeringNode(Node):
         if not reason:
             try:
                 command = self._steering.command(u_r, omega, theta, feedforward,
-                                                 self._law_time(stamp))
+                                                 self._law_time(stamp),
+                                                 theta_dot if theta_dot.size else None)
             except ValueError as error:   # e.g. a VSDGCMG law given h_W <= 0
                 reason = f'steering law failed: {error}'
         if command is None:

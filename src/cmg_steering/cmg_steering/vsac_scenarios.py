@@ -191,7 +191,7 @@ class VsacRun:
 
 
 def run_case(case, duration=120.0, step_period=0.01, spacecraft=None, steering=None,
-             K_q=THESIS_K_Q, K_omega=THESIS_K_OMEGA, substeps=1):
+             K_q=THESIS_K_Q, K_omega=THESIS_K_OMEGA, substeps=1, target_step=0):
     """
     Simulate one Table 5.4 case in process and return its VsacRun.
 
@@ -211,6 +211,12 @@ def run_case(case, duration=120.0, step_period=0.01, spacecraft=None, steering=N
         QF gains (scalars mean times I) [N m], [N m s].
     substeps : int
         RK4 steps per control period.
+    target_step : int
+        The reference is q(0) (attitude hold) for the control periods k <
+        target_step and the target from then on; a lockstep graph whose guidance
+        adopts the target at its first update after the target arrived runs
+        ``target_step`` = 1 or later (its ``target_time`` / dt). The error angle
+        is measured against the target throughout.
 
     """
     if not isinstance(case, VsacCase):
@@ -225,6 +231,9 @@ def run_case(case, duration=120.0, step_period=0.01, spacecraft=None, steering=N
     plant = VsacPlant(VsacPlantConfig(spacecraft, step_period, substeps=substeps))
     plant.reset(plant.initial_state(theta_C=case.theta_C0))
     q_r = case.target
+    if int(target_step) != target_step or target_step < 0:
+        raise ValueError(f'target_step must be an integer >= 0, got {target_step}')
+    q_hold = plant.state.q_BN.copy()
     n = int(round(duration / step_period))
     nh, nc = 4, spacecraft.cmg.size
     hist = {name: np.zeros((n + 1, size)) for name, size in (
@@ -250,7 +259,8 @@ def run_case(case, duration=120.0, step_period=0.01, spacecraft=None, steering=N
         err[k] = error_angle(s.q_BN, q_r)
         if k == n:
             break
-        T_r = quaternion_feedback(s.q_BN, q_r, s.omega_BN_B, zero, K_q, K_omega)
+        T_r = quaternion_feedback(s.q_BN, q_r if k >= target_step else q_hold, s.omega_BN_B,
+                                  zero, K_q, K_omega)
         out = steering.command(s.t, T_r, s.omega_BN_B, H_omega, H_thetaV, A, L_g,
                                s.theta_V, s.theta_V_dot)
         acc_cmd[k], rate_cmd[k] = out.theta_V_ddot, out.theta_C_dot

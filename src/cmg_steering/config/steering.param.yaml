@@ -4,7 +4,8 @@
     steering_law: gsr                # SGCMG (cmg.type pyramid | array): gsr (B.66)-(B.77) | sr |
                                      #   moore_penrose (B.78) | wsr (B.85)-(B.86) | iksl (B.87)-(B.120, pyramid only)
                                      # vsdgcmg: vsdgcmg_ik (3.4)-(3.26) | solution_switching (3.1)-(3.36) |
-                                     #   tsukahara (B.121)-(B.126)   (registry: cmg_steering/laws.py)
+                                     #   tsukahara (B.121)-(B.126)
+                                     # vsac: vsac_wsr (5.8)-(5.11)   (registry: cmg_steering/laws.py)
     use_feedforward: true            # lockstep: wait for guidance feedforward each period
     gsr:
       lambda0: 0.001                 # lambda0, Table 4.4
@@ -38,3 +39,12 @@
       threshold: 0.2                 # [rad] l of the pass/avoid rule, Sec. 3.3
       decision: free                 # free (rule of Sec. B.3.3) | avoid | pass (forced)
       branch_angle: inner            # inner | folded reading of theta_v (digest ambiguity 12)
+    vsac_wsr:                        # VSAC + CMG weighted SR inverse (5.8)-(5.11), Sec. 5.2.2
+      weights: [1.0e4, 1.0e4, 1.0e4, 1.0e4, 1.0, 1.0, 1.0, 1.0]   # diag(W): hinges, then gimbals
+      lambda0: 1.0e-5                # Table 5.3
+      mu: 1.0e5                      # Table 5.3
+      epsilon0: 0.01                 # Table 5.3
+      jitter_frequency: 6.283185307179586   # [rad/s] 2 pi, Table 5.3
+      jitter_phases: [0.0, 0.3333333333333333, 0.6666666666666666]  # [rad] (i-1)/3 literally
+      hinge_braking: 0.02            # [rad/s^2] hinges slide into their stops (not in the thesis)
+      hinge_rate_damping: 0.1        # [1/s] null-space hinge-rate damping; 0: the literal law

@@ -17,6 +17,7 @@ import math
 import pathlib
 
 from cmg_dynamics.cmg_array import CmgArray
+from cmg_dynamics.multibody import vsac_spacecraft_from_parameters, VsacSpacecraft
 from cmg_dynamics.parameters import load_parameter_file
 from cmg_dynamics.vsdgcmg import input_matrix, wheel_momentum_vector
 from cmg_steering import laws
@@ -31,6 +32,8 @@ SRC = pathlib.Path(__file__).resolve().parents[2]
 PYRAMID = CmgArray.pyramid(math.atan(math.sqrt(2.0)), 0.0527)        # Table 4.4
 THETA_REGULAR = np.array([0.3, -0.2, 0.5, 0.1])                      # far from singular [rad]
 VSDGCMG_POSITION = np.array([-0.25 * math.pi, 0.3, 0.1])             # theta_O, theta_I, h_W
+VSAC_POSITION = np.array([0.4, -0.3, 0.2, -0.1, 0.3, -0.2, 0.5, 0.1])   # theta_V, theta_C [rad]
+VSAC_VELOCITY = np.array([0.02, -0.01, 0.0, 0.03, 0.1, 0.0, -0.1, 0.2])  # [rad/s]
 
 
 def package_values(*extra):
@@ -57,6 +60,9 @@ def system(kind):
     if kind == 'array':
         values = load_parameter_file(SRC / 'cmg_dynamics/config/pyramid_array.param.yaml')
         return laws.CmgSystem('array', array_from_yaml(values))
+    if kind == 'vsac':
+        return laws.CmgSystem('vsac', spacecraft=vsac_spacecraft_from_parameters(
+            package_values()))
     return laws.CmgSystem('vsdgcmg')
 
 
@@ -66,7 +72,7 @@ def test_registry_table_laws_and_their_systems():
         'moore_penrose': ('pyramid', 'array'), 'sr': ('pyramid', 'array'),
         'gsr': ('pyramid', 'array'), 'wsr': ('pyramid', 'array'), 'iksl': ('pyramid',),
         'vsdgcmg_ik': ('vsdgcmg',), 'solution_switching': ('vsdgcmg',),
-        'tsukahara': ('vsdgcmg',)}
+        'tsukahara': ('vsdgcmg',), 'vsac_wsr': ('vsac',)}
     assert set(laws.CONTROL_LAWS) == {'quaternion_feedback', 'modified_quaternion_feedback',
                                       'sliding_mode'}
     assert all(spec.systems == laws.CMG_SYSTEMS for spec in laws.CONTROL_LAWS.values())
@@ -145,7 +151,7 @@ ALL_CASES = [(law, kind) for law, spec in laws.STEERING_LAWS.items() for kind in
 def test_feedforward_passes_through_for_every_law_and_system(law, kind):
     values = dict(package_values(), steering_law=law, step_period=0.1)
     cmg_system = system(kind)
-    position = VSDGCMG_POSITION if kind == 'vsdgcmg' else THETA_REGULAR
+    position = {'vsdgcmg': VSDGCMG_POSITION, 'vsac': VSAC_POSITION}.get(kind, THETA_REGULAR)
     feedforward = np.linspace(-0.1, 0.2, cmg_system.size)
     command = laws.steering_law_from_parameters(values, cmg_system).command(
         np.zeros(3), np.zeros(3), position, feedforward, 0.0)
@@ -280,3 +286,34 @@ def test_cmg_system_rejects_a_pyramid_that_is_not_one():
         laws.CmgSystem('pyramid', system('array').array)
     with pytest.raises(ValueError, match='needs its CmgArray'):
         laws.CmgSystem('array')
+
+
+def test_vsac_law_through_the_registry_is_eqs_5_8_to_5_11_with_the_hinge_rate_command():
+    from cmg_steering.vsac_steering import VsacSteering
+    values = dict(package_values(), steering_law='vsac_wsr')
+    vsac = system('vsac')
+    # the package defaults build the Table 5.1 / 5.2 spacecraft (h_w rounded to 0.0527)
+    reference = VsacSpacecraft.hibari(0.0527)
+    np.testing.assert_array_equal(vsac.spacecraft.momentum_matrices(VSAC_POSITION[:4])[0],
+                                  reference.momentum_matrices(VSAC_POSITION[:4])[0])
+    steering = laws.steering_law_from_parameters(values, vsac)
+    assert steering.core == VsacSteering(step_period=values['step_period'])
+    u_r, omega, t = np.array([0.01, -0.02, 0.005]), np.array([0.001, 0.0, -0.002]), 0.37
+    command = steering.command(u_r, omega, VSAC_POSITION, np.zeros(0), t, VSAC_VELOCITY)
+    theta_V, theta_C = VSAC_POSITION[:4], VSAC_POSITION[4:]
+    H_omega, H_thetaV = reference.momentum_matrices(theta_V)
+    h_c, A = reference.cmg.momentum_and_jacobian(theta_C)
+    L_g = H_omega @ omega + H_thetaV @ VSAC_VELOCITY[:4] + h_c
+    out = steering.core.command(t, u_r, omega, H_omega, H_thetaV, A, L_g, theta_V,
+                                VSAC_VELOCITY[:4])
+    dt = values['step_period']
+    np.testing.assert_array_equal(command.theta_dot[:4],
+                                  VSAC_VELOCITY[:4] + out.theta_V_ddot * dt)
+    np.testing.assert_array_equal(command.theta_dot[4:], out.theta_C_dot)
+    assert command.singularity_measure == out.condition > 0.0
+    # H_VC x delivers the internal momentum rate -b asked for (to the lambda E level)
+    x = np.concatenate([out.theta_V_ddot, out.theta_C_dot])
+    np.testing.assert_allclose(np.hstack([H_thetaV, A]) @ x, command.torque_request,
+                               rtol=1e-3, atol=1e-9)
+    with pytest.raises(ValueError, match='needs the joint velocities'):
+        steering.command(u_r, omega, VSAC_POSITION, np.zeros(0), t)

@@ -13,6 +13,8 @@
 # limitations under the License.
 """VSAC + SGCMG feedback: weighted SR steering (5.8)-(5.11) and Cases 1-5 of Table 5.4."""
 
+import pathlib
+
 from cmg_dynamics.multibody import VsacSpacecraft
 from cmg_steering.vsac_scenarios import main, run_case, SETTLING_BAND, TABLE_5_4
 from cmg_steering.vsac_steering import (hinge_acceleration_bounds, momentum_rate_demand,
@@ -211,3 +213,61 @@ def test_main_writes_one_plot_per_case(tmp_path, capsys):
         path = tmp_path / f'case{number}.png'
         assert path.stat().st_size > 10_000
     assert 'case=5' in capsys.readouterr().out
+
+
+def _node_path_run(case, steps, target_step):
+    """Run the graph's cores in order: plant_node's VsacJointPlant, registry law, QF."""
+    from cmg_dynamics.multibody import vsac_spacecraft_from_parameters
+    from cmg_dynamics.parameters import load_parameter_file
+    from cmg_dynamics.plant_node import joint_values, plant_from_parameters
+    from cmg_dynamics.ros_node import package_defaults
+    from cmg_steering import laws
+    from cmg_steering.attitude_law import GAINS_SLEW
+
+    values = package_defaults(('cmg_dynamics', 'spacecraft.param.yaml'),
+                              ('cmg_dynamics', 'plant.param.yaml'),
+                              ('cmg_steering', 'controller.param.yaml'),
+                              ('cmg_steering', 'steering.param.yaml'))
+    values.update(load_parameter_file(
+        pathlib.Path(__file__).resolve().parents[1] / 'config/vsac.param.yaml'))
+    values['initial.gimbal_angles'] = list(case.theta_C0)
+    plant = plant_from_parameters(values, 'vsac')
+    system = laws.CmgSystem('vsac', spacecraft=vsac_spacecraft_from_parameters(values))
+    steering = laws.steering_law_from_parameters(values, system)
+    controller = laws.control_laws_from_parameters(values)[GAINS_SLEW]
+    dt = values['step_period']
+    q_hold, q = plant.state.q_BN.copy(), []
+    for k in range(steps + 1):
+        s = plant.state
+        q.append(s.q_BN.copy())
+        if k == steps:
+            break
+        q_r = case.target if k >= target_step else q_hold
+        u_r = controller.control_torque(s.q_BN, q_r, s.omega_BN_B, np.zeros(3), np.zeros(3))
+        position, velocity = joint_values(s)
+        command = steering.command(u_r, s.omega_BN_B, np.array(position), np.zeros(0),
+                                   round(s.t / dt) * dt, np.array(velocity))
+        plant.step(command.theta_dot)
+    return np.array(q), plant
+
+
+@pytest.mark.parametrize('number', [4, 5])
+def test_node_path_from_vsac_yaml_equals_run_case(number):
+    """vsac.param.yaml + package defaults are the Sec. 5.2.2 numbers of run_case."""
+    case = TABLE_5_4[number]
+    q, plant = _node_path_run(case, 300, target_step=3)
+    run = run_case(case, duration=3.0, target_step=3)
+    # the hinge command is a rate (theta_V_dot + a dt) turned back into a: round-off only
+    np.testing.assert_allclose(q, run.q_BN, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(plant.state.theta_C, run.theta_C[-1], rtol=0, atol=1e-12)
+    # the comparison can fail: the target adopted one period earlier changes the run
+    other = run_case(case, duration=3.0, target_step=2)
+    assert np.max(np.abs(other.q_BN - run.q_BN)) > 1e-7
+
+
+def test_run_case_holds_the_initial_attitude_before_target_step():
+    run = run_case(1, duration=0.5, target_step=20)
+    np.testing.assert_array_equal(run.q_BN[:21], np.tile([0.0, 0.0, 0.0, 1.0], (21, 1)))
+    assert np.all(run.theta_V_ddot[:20] == 0.0) and np.any(run.theta_V_ddot[20] != 0.0)
+    with pytest.raises(ValueError, match='target_step'):
+        run_case(1, duration=0.1, target_step=-1)
