@@ -1,12 +1,15 @@
 # The two commands of README.md. Both set the workspace up first (idempotent).
 SHELL := /bin/bash
-.PHONY: setup demo test bench clean
+.PHONY: setup demo demo-vsac test bench clean
 
 setup:
 	@bash scripts/setup.sh
 
 demo: setup
 	@source env.sh && python -m cmg_bringup.demo
+
+demo-vsac: setup
+	@source env.sh && python -m cmg_bringup.demo --vsac-case 5
 
 test: setup
 	@source env.sh && python -m pytest -q

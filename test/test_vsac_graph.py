@@ -22,13 +22,21 @@ singularity (det(H_VC H_VC^T) ~ 0) and Case 2 drives hinges into their 90-deg
 stops. The graph must equal the in-process
 :func:`cmg_steering.vsac_scenarios.run_case` (with the target adopted at the
 graph's step) at every received stamp, settle to 0.1 deg with the same settling
-time, and never take a hinge past +-90 deg.
+time, and never take a hinge past +-90 deg. Case 5 is also recorded with
+``ros2 bag record``: replaying the recorded joint commands through the plant core
+reproduces the recorded states, and the report reads the VSAC joints.
 """
 
+import os
 import pathlib
+import signal
+import subprocess
 
 from cmg_bringup.graph import NodeProcesses
 from cmg_bringup.probe import AttitudeProbe
+from cmg_dynamics.multibody import VsacPlant, VsacPlantConfig, VsacSpacecraft, VsacState
+from cmg_dynamics.plant_node import VsacJointPlant
+from cmg_guidance.report import main as report_main, read_recording
 from cmg_steering.vsac_scenarios import run_case, TABLE_5_4
 import numpy as np
 import pytest
@@ -60,11 +68,21 @@ def vsac_graph(request, tmp_path_factory):
     """Fly Table 5.4 Case 5 or 2 through the graph until SETTLED (+ 1 s)."""
     case = TABLE_5_4[request.param]
     domain = DOMAIN_VSAC[case.number]
-    graph = NodeProcesses(domain, tmp_path_factory.mktemp(f'vsac_graph_{case.number}'))
+    work = tmp_path_factory.mktemp(f'vsac_graph_{case.number}')
+    graph = NodeProcesses(domain, work)
     probe = AttitudeProbe('vsac_probe', domain_id=domain, joints=True)
     theta = ','.join(repr(v) for v in case.theta_C0)
     params = ['--params-file', str(VSAC_YAML), '-p', f'initial.gimbal_angles:=[{theta}]']
-    graph.start('plant', 'cmg_dynamics', 'plant', params, use_sim_time=False)
+    bag, recorder = None, None
+    if case.number == 5:    # recorded; the plant holds t = 0 until the recorder is matched
+        bag = work / 'bag'
+        recorder = subprocess.Popen(['ros2', 'bag', 'record', '-s', 'mcap', '-o', str(bag),
+                                     '-a'], env=graph.env, stdout=open(work / 'rec.log', 'w'),
+                                    stderr=subprocess.STDOUT, start_new_session=True)
+        graph.start('plant', 'cmg_dynamics', 'plant', params + ['-p', 'start_delay:=8.0'],
+                    use_sim_time=False)
+    else:
+        graph.start('plant', 'cmg_dynamics', 'plant', params, use_sim_time=False)
     try:
         for label, package, executable in NODES:
             graph.start(label, package, executable, params)
@@ -86,9 +104,12 @@ def vsac_graph(request, tmp_path_factory):
             statuses = list(probe.statuses)
     finally:
         probe.close()
+        if recorder is not None:
+            os.killpg(recorder.pid, signal.SIGINT)
+            recorder.wait(30)
         codes = graph.stop()
     return {'case': case, 'states': states, 'joints': joints, 'statuses': statuses,
-            'codes': codes, 'logs': {k: graph.log(k) for k in graph.processes}}
+            'codes': codes, 'logs': {k: graph.log(k) for k in graph.processes}, 'bag': bag}
 
 
 @pytest.fixture(scope='module')
@@ -148,6 +169,41 @@ def test_vsac_graph_settles_to_0_1_deg_within_hinge_limits(vsac_graph, in_proces
         assert run.condition[0] < 1e-20
     assert vsac_graph['codes'] == {'plant': 0, 'controller': 0, 'steering': 0,
                                    'guidance': 0}, vsac_graph['logs']
+
+
+def _stamped(series):
+    t, v = series.arrays()
+    return {int(round(ti * 1e9)): vi for ti, vi in zip(t, v)}
+
+
+def test_vsac_recording_replays_through_the_plant_core_and_reports(
+        vsac_graph, tmp_path, capsys):
+    if vsac_graph['bag'] is None:
+        pytest.skip('only Case 5 is recorded')
+    rec = read_recording(vsac_graph['bag'])
+    assert rec.joint_names[:4] == ['hinge1', 'hinge2', 'hinge3', 'hinge4']
+    state, joints = _stamped(rec.state), _stamped(rec.theta)
+    velocity, command = _stamped(rec.theta_dot), _stamped(rec.command)
+    stamps = sorted(state)
+    assert stamps[0] == 0, 'the recorder missed the start'
+    assert stamps == list(range(0, stamps[-1] + 1, STEP_NS)), 'recording has gaps'
+    plant = VsacJointPlant(VsacPlant(VsacPlantConfig(VsacSpacecraft.hibari(), 0.01)))
+    pos, vel = joints[0], velocity[0]
+    plant.plant.reset(VsacState(0.0, np.array(state[0]), np.zeros(3), pos[:4], vel[:4],
+                                pos[4:], np.zeros(4), vel[4:]))
+    worst = 0.0
+    for k, stamp in enumerate(stamps[:-1]):
+        plant.step(command[stamp])
+        nxt = stamps[k + 1]
+        worst = max(worst, np.max(np.abs(plant.state.q_BN - state[nxt])),
+                    np.max(np.abs(plant.state.theta_C - joints[nxt][4:])),
+                    np.max(np.abs(plant.state.theta_V - joints[nxt][:4])))
+    assert worst < 1e-12
+    assert report_main([str(vsac_graph['bag']), '-o', str(tmp_path / 'r.png'),
+                        '--max-gimbal-rate', 'inf']) == 0
+    out = capsys.readouterr().out
+    assert 'peak |hinge angle| [deg]' in out and 'min det(H_VC H_VC^T)' in out
+    assert (tmp_path / 'r.png').stat().st_size > 10_000
 
 
 @pytest.mark.parametrize('package, executable, arguments, parameter, message', [

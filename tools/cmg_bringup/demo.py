@@ -19,6 +19,10 @@ Starts ``plant``, ``controller``, ``steering`` and ``guidance`` as separate
 into ``bags/demo``, publishes the target with ``ros2 topic pub``, follows the
 maneuver until SETTLED (progress on stderr), stops everything with SIGINT and
 prints the report (summary table + PNG) of the recording.
+
+``--vsac-case N`` flies Case N of thesis Table 5.4 instead: the chapter-5 VSAC
+spacecraft (``cmg_steering/config/vsac.param.yaml``, Case N's initial gimbal
+angles and target) recorded into ``bags/vsac_caseN``.
 """
 
 import argparse
@@ -34,6 +38,8 @@ import time
 from cmg_bringup.graph import NodeProcesses, ROOT
 from cmg_dynamics.attitude import quat_from_axis_angle
 import numpy as np
+
+VSAC_YAML = ROOT / 'src' / 'cmg_steering' / 'config' / 'vsac.param.yaml'
 
 
 def target_yaml(q):
@@ -76,16 +82,32 @@ def publish_target(graph, probe, q_target, tries=3):
 def main(argv=None):
     """Run the demo; return the exit code."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
-    parser.add_argument('--bag', default=str(ROOT / 'bags' / 'demo'), help='output bag dir')
+    parser.add_argument('--bag', default=None, help='output bag dir (default bags/demo, '
+                        'bags/vsac_caseN)')
     parser.add_argument('--axis', type=float, nargs=3, default=(1.0, 0.0, 0.0),
                         help='Euler axis of the target (inertial = initial body axes)')
     parser.add_argument('--angle', type=float, default=90.0, help='eigen angle [deg]')
     parser.add_argument('--planner', default=None, help='override the guidance planner')
     parser.add_argument('--timeout', type=float, default=300.0, help='wall-time limit [s]')
-    parser.add_argument('--start-delay', type=float, default=6.0,
-                        help='wall time the plant holds t = 0 before the loop runs [s]')
+    parser.add_argument('--start-delay', type=float, default=None,
+                        help='wall time the plant holds t = 0 before the loop runs [s] '
+                        '(default 6; 15 for --vsac-case, whose four nodes start slower)')
     parser.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 42)))
+    parser.add_argument('--vsac-case', type=int, choices=range(1, 6), default=None,
+                        help='fly Table 5.4 Case N with the chapter-5 VSAC spacecraft')
     args = parser.parse_args(argv)
+    node_args = [] if args.planner is None else ['-p', f'planner:={args.planner}']
+    if args.vsac_case is not None:
+        from cmg_steering.vsac_scenarios import TABLE_5_4
+        case = TABLE_5_4[args.vsac_case]
+        args.axis, args.angle = tuple(case.axis.tolist()), math.degrees(case.angle)
+        theta = ','.join(repr(v) for v in case.theta_C0)
+        node_args = ['--params-file', str(VSAC_YAML), '-p',
+                     f'initial.gimbal_angles:=[{theta}]'] + node_args
+        args.bag = args.bag or str(ROOT / 'bags' / f'vsac_case{args.vsac_case}')
+    args.bag = args.bag or str(ROOT / 'bags' / 'demo')
+    if args.start_delay is None:
+        args.start_delay = 6.0 if args.vsac_case is None else 15.0
 
     bag = pathlib.Path(args.bag)
     if bag.exists():
@@ -98,12 +120,12 @@ def main(argv=None):
     recorder = subprocess.Popen(['ros2', 'bag', 'record', '-s', 'mcap', '-o', str(bag), '-a'],
                                 env=graph.env, stdout=open(log_dir / 'recorder.log', 'w'),
                                 stderr=subprocess.STDOUT, start_new_session=True)
-    parameters = [f'planner:={args.planner}'] if args.planner else []
     t_wall = time.monotonic()
     # The plant holds t = 0 for a few seconds: the recorder subscribes to every topic and
     # the target arrives before simulated time runs (a compact, complete recording).
-    graph.start_attitude_loop(parameters=parameters,
-                              extra={'plant': ['-p', f'start_delay:={args.start_delay}']})
+    extra = {label: list(node_args) for label in ('controller', 'steering', 'guidance')}
+    extra['plant'] = node_args + ['-p', f'start_delay:={args.start_delay}']
+    graph.start_attitude_loop(extra=extra)
     code = 1
     try:
         print(f'[demo] nodes starting (ROS_DOMAIN_ID={args.domain}, logs in {log_dir})',
@@ -151,7 +173,9 @@ def main(argv=None):
         return code
     from cmg_guidance.report import main as report_main
     print(f'[demo] recording: {bag}')
-    return report_main([str(bag)])
+    # Sec. 5.2.2 states no gimbal-rate limit (vsac.param.yaml: .inf): draw none
+    limit = ['--max-gimbal-rate', 'inf'] if args.vsac_case is not None else []
+    return report_main([str(bag)] + limit)
 
 
 if __name__ == '__main__':

@@ -17,7 +17,12 @@ Inspection report of a recorded attitude maneuver: summary table + PNG.
 Reads a rosbag2 MCAP recording with the independent ``mcap_ros2`` reader (no
 rclpy), and plots error angle (log scale), body rates, gimbal angles, gimbal
 rates with their limits, commanded vs delivered CMG torque (Eq. B.52) and the
-singularity measure (Eq. B.77), with the maneuver phases shaded.
+singularity measure (Eq. B.77), with the maneuver phases shaded. A recording of
+the chapter-5 VSAC spacecraft (joints ``hinge1..4`` before ``cmg1..4``) gets two
+more panels, hinge angles with the +-90 deg stops and hinge rates; its torque
+panel compares the internal momentum rate the law asks of hinges and CMGs
+(H_VC x = -b, Eq. 5.8) with the CMG part delivered, and its measure panel is
+det(H_VC H_VC^T) on a log scale.
 
 Usage: ``ros2 run cmg_guidance report <bag> [--output report.png]``.
 """
@@ -92,6 +97,18 @@ class Recording:
     statuses: list = field(default_factory=list)
     diagnostics: dict = field(default_factory=dict)
     counts: dict = field(default_factory=dict)
+    joint_names: list = field(default_factory=list)
+
+    def columns(self, prefix):
+        """Return the joint columns whose names start with ``prefix`` (all if unnamed)."""
+        if not self.joint_names:
+            return slice(None) if prefix == 'cmg' else []
+        return [i for i, name in enumerate(self.joint_names) if name.startswith(prefix)]
+
+    @property
+    def has_hinges(self):
+        """Return True for a VSAC recording (hinge joints)."""
+        return bool(self.joint_names) and bool(self.columns('hinge'))
 
 
 def read_recording(path):
@@ -120,6 +137,8 @@ def read_recording(path):
                 rec.theta.v.append(tuple(msg.position))
                 rec.theta_dot.t.append(t)
                 rec.theta_dot.v.append(tuple(msg.velocity))
+                if not rec.joint_names:
+                    rec.joint_names = list(msg.name)
             elif topic == '/steering/gimbal_rate_command':
                 rec.command.t.append(_stamp(msg.header))
                 rec.command.v.append(tuple(msg.velocity))
@@ -184,23 +203,29 @@ def summarize(rec, max_gimbal_rate):
         summary['final error [deg]'] = math.degrees(err[-1])
     _, w = rec.omega.arrays()
     summary['peak body rate [deg/s]'] = math.degrees(np.max(np.linalg.norm(w, axis=1)))
+    gimbals, hinges = rec.columns('cmg'), rec.columns('hinge')
     _, thd = rec.theta_dot.arrays()
     if thd.size:
-        summary['peak gimbal rate [rad/s]'] = float(np.max(np.abs(thd)))
+        summary['peak gimbal rate [rad/s]'] = float(np.max(np.abs(thd[:, gimbals])))
         summary['gimbal rate limit [rad/s]'] = max_gimbal_rate
     _, cmd = rec.command.arrays()
     if cmd.size:
-        summary['peak commanded gimbal rate [rad/s]'] = float(np.max(np.abs(cmd)))
+        summary['peak commanded gimbal rate [rad/s]'] = float(np.max(np.abs(cmd[:, gimbals])))
+    if rec.has_hinges:
+        _, th = rec.theta.arrays()
+        summary['peak |hinge angle| [deg]'] = math.degrees(np.max(np.abs(th[:, hinges])))
+        summary['peak |hinge rate| [deg/s]'] = math.degrees(np.max(np.abs(thd[:, hinges])))
     _, tau = rec.delivered.arrays()
     if tau.size:
         summary['peak CMG torque [N m]'] = float(np.max(np.linalg.norm(tau, axis=1)))
     tm, m = rec.measure.arrays()
     if m.size:
-        window = tm >= (targets[-1].target_time if targets else tm[0])
-        summary['min singularity measure [-]'] = float(np.min(m[window])) if np.any(window) \
-            else float(np.min(m))
+        window = tm >= (targets[-1].target_time - 1e-9 if targets else tm[0])
+        name = 'min det(H_VC H_VC^T)' if rec.has_hinges else 'min singularity measure [-]'
+        summary[name] = float(np.min(m[window])) if np.any(window) else float(np.min(m))
     plant = rec.diagnostics.get('plant: actuator limits', {})
-    for key in ('rate_saturated', 'acceleration_saturated', 'rejected', 'command_timeouts'):
+    for key in ('rate_saturated', 'acceleration_saturated', 'hinge_stops', 'hinge_saturated',
+                'gimbal_saturated', 'rejected', 'command_timeouts'):
         if key in plant:
             summary[f'saturation: {key}'] = int(plant[key])
     return summary, err
@@ -217,14 +242,16 @@ def format_summary(summary):
 
 
 def plot(rec, err, max_gimbal_rate, output, title=''):
-    """Write the six-panel PNG of the recording."""
+    """Write the six-panel (VSAC: eight-panel) PNG of the recording."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
     t, _ = rec.state.arrays()
     t_end = t[-1]
-    fig, axes = plt.subplots(3, 2, figsize=(13, 10), sharex=True)
+    hinges, gimbals = rec.columns('hinge'), rec.columns('cmg')
+    rows = 4 if rec.has_hinges else 3
+    fig, axes = plt.subplots(rows, 2, figsize=(13, 10 * rows / 3), sharex=True)
     axes = axes.ravel()
     phases = phase_intervals(rec.statuses, t_end)
     for ax in axes:
@@ -245,15 +272,16 @@ def plot(rec, err, max_gimbal_rate, output, title=''):
     ax = axes[2]
     tt, th = rec.theta.arrays()
     if th.size:
-        lines = ax.plot(tt, np.degrees(th))
-        ax.legend(lines, [f'cmg{i + 1}' for i in range(th.shape[1])], loc='upper right')
+        lines = ax.plot(tt, np.degrees(th[:, gimbals]))
+        ax.legend(lines, [f'cmg{i + 1}' for i in range(len(lines))], loc='upper right')
     ax.set_ylabel('gimbal angle [deg]')
     ax = axes[3]
     td, thd = rec.theta_dot.arrays()
     if thd.size:
-        ax.plot(td, thd)
-    for sign in (-1, 1):
-        ax.axhline(sign * max_gimbal_rate, color='r', ls='--', lw=0.8)
+        ax.plot(td, thd[:, gimbals])
+    if math.isfinite(max_gimbal_rate):
+        for sign in (-1, 1):
+            ax.axhline(sign * max_gimbal_rate, color='r', ls='--', lw=0.8)
     ax.set_ylabel('gimbal rate [rad/s]')
     ax = axes[4]
     tr, req = rec.requested.arrays()
@@ -263,14 +291,32 @@ def plot(rec, err, max_gimbal_rate, output, title=''):
             ax.plot(tr, req[:, i], ls='--', lw=0.8, color=f'C{i}', label=f'requested {axis}')
         if dl.size:
             ax.plot(tdl, dl[:, i], lw=1.0, color=f'C{i}', label=f'delivered {axis}')
-    ax.set_ylabel('CMG torque dh_c/dt [N m]')
+    if rec.has_hinges:
+        ax.set_ylabel('requested H_VC x / delivered dh_c/dt [N m]')
+    else:
+        ax.set_ylabel('CMG torque dh_c/dt [N m]')
     ax.legend(loc='upper right', fontsize=7, ncol=2)
     ax = axes[5]
     tm, m = rec.measure.arrays()
-    if m.size:
-        ax.plot(tm, m, 'k')
-    ax.set_ylabel('singularity measure m [-]')
-    for ax in axes[4:]:
+    if m.size and rec.has_hinges:
+        positive = m > 0
+        ax.semilogy(tm[positive], m[positive], 'k')
+        ax.set_ylabel('det(H_VC H_VC^T)')
+    else:
+        if m.size:
+            ax.plot(tm, m, 'k')
+        ax.set_ylabel('singularity measure m [-]')
+    if rec.has_hinges:
+        ax = axes[6]
+        lines = ax.plot(tt, np.degrees(th[:, hinges]))
+        ax.legend(lines, [rec.joint_names[i] for i in hinges], loc='upper right')
+        for sign in (-1, 1):
+            ax.axhline(sign * 90.0, color='r', ls='--', lw=0.8)
+        ax.set_ylabel('hinge angle [deg]')
+        ax = axes[7]
+        ax.plot(td, np.degrees(thd[:, hinges]))
+        ax.set_ylabel('hinge rate [deg/s]')
+    for ax in axes[-2:]:
         ax.set_xlabel('simulated time [s]')
     labels = [p for p in PHASE_COLORS
               if p != 'IDLE' and any(p == name for name, _, _ in phases)]
@@ -290,7 +336,7 @@ def main(argv=None):
     parser.add_argument('bag', help='rosbag2 directory (or .mcap file)')
     parser.add_argument('--output', '-o', help='PNG path (default: <bag>/report.png)')
     parser.add_argument('--max-gimbal-rate', type=float, default=1.0,
-                        help='v_m drawn on the gimbal-rate panel [rad/s]')
+                        help='v_m drawn on the gimbal-rate panel [rad/s] (inf: none)')
     args = parser.parse_args(argv)
     try:
         rec = read_recording(args.bag)
