@@ -30,6 +30,14 @@ import pytest
 pytestmark = pytest.mark.integration
 
 Q_X90 = quat_from_axis_angle([1.0, 0.0, 0.0], np.pi / 2)
+#: Node parameters per planner; minimum_time with a small transcription (N = S = 16, two
+#: starts) so the plan takes about a second inside the guidance.
+PLANNER_PARAMETERS = {
+    'coasting': {}, 'feedback': {},
+    'minimum_time': {'minimum_time.n_nodes': 16, 'minimum_time.n_terms': 16,
+                     'minimum_time.seeds': [0], 'minimum_time.t_f_guesses': [25.0]},
+}
+IN_PROCESS = {}
 TARGET_YAML = ('{header: {frame_id: inertial}, quaternion: {x: %r, y: 0.0, z: 0.0, w: %r}}'
                % (float(Q_X90[0]), float(Q_X90[3])))
 NAN_YAML = '{header: {frame_id: inertial}, quaternion: {x: .nan, y: 0.0, z: 0.0, w: 1.0}}'
@@ -42,15 +50,17 @@ def publish_target(graph, yaml_text):
     assert result.returncode == 0, result.stderr
 
 
-@pytest.fixture(scope='module', params=['coasting', 'feedback'])
+@pytest.fixture(scope='module', params=sorted(PLANNER_PARAMETERS))
 def flown(request, tmp_path_factory, domain_base):
     """Fly a 90 deg slew about body x through the graph; keep what the probe saw."""
     planner = request.param
     log_dir = tmp_path_factory.mktemp(f'graph_logs_{planner}')
-    domain = domain_base + (0 if planner == 'coasting' else 1)
+    domain = domain_base + {'coasting': 0, 'feedback': 1, 'minimum_time': 2}[planner]
     graph = NodeProcesses(domain, log_dir)
     probe = AttitudeProbe(domain_id=domain)   # subscribed before the plant's first state
-    graph.start_attitude_loop(parameters=[f'planner:={planner}'])
+    parameters = [f'planner:={planner}'] + [
+        f'{name}:={value!r}' for name, value in PLANNER_PARAMETERS[planner].items()]
+    graph.start_attitude_loop(parameters=parameters)
     try:
         assert probe.wait_for(lambda p: len(p.states) > 10, 60.0, 60.0), \
             'the loop did not start:\n' + '\n'.join(graph.log(k) for k in graph.processes)
@@ -79,15 +89,20 @@ def in_process(flown):
     first = [s for s in flown['statuses'] if s.target_id == 1][0]
     k_target = int(round(first.target_time / 0.01)) - 1
     k_end = max(flown['states']) // 10_000_000
-    scenario = AttitudeScenario(default_parameters({'planner': flown['planner']}))
-    # The NaN target changes nothing, so the in-process run needs only the first target.
-    return scenario.run([(k_target, Q_X90)], duration=k_end * 0.01)
+    key = (flown['planner'], k_target, k_end)
+    if key not in IN_PROCESS:
+        scenario = AttitudeScenario(default_parameters(
+            dict(planner=flown['planner'], **PLANNER_PARAMETERS[flown['planner']])))
+        # The NaN target changes nothing, so the in-process run needs only the first target.
+        IN_PROCESS[key] = scenario.run([(k_target, Q_X90)], duration=k_end * 0.01)
+    return IN_PROCESS[key]
 
 
 def test_nodes_reach_settled_and_exit_cleanly(flown):
     settled = [s for s in flown['statuses'] if s.phase_name == 'SETTLED'][0]
     assert settled.target_id == 1
-    low, high = (20.0, 30.0) if flown['planner'] == 'coasting' else (30.0, 45.0)
+    low, high = {'coasting': (20.0, 30.0), 'feedback': (30.0, 45.0),
+                 'minimum_time': (18.0, 25.0)}[flown['planner']]
     assert low < settled.settling_time < high
     assert settled.error_angle <= np.radians(1.0)
     assert flown['codes'] == {'plant': 0, 'controller': 0, 'steering': 0, 'guidance': 0}, \
@@ -125,8 +140,10 @@ def test_graph_status_matches_in_process_phases_and_settling(flown):
         if s.phase_name != 'REJECTED' and (not phases or phases[-1][0] != s.phase_name):
             phases.append((s.phase_name, s.header.stamp.sec + s.header.stamp.nanosec * 1e-9))
     names = [p for p, _ in phases if p != 'IDLE']
-    if flown['planner'] == 'coasting':
+    if flown['planner'] != 'feedback':
         assert names == ['ACCELERATE', 'COAST', 'DECELERATE', 'FEEDBACK', 'SETTLED']
+        assert names == [p for p in dict.fromkeys(s.phase for s in result.statuses)
+                         if p != 'IDLE']
         t0 = settled.target_time
         starts = dict(phases)
         # Transitions happen at the planned times (status stamps lag one period).
@@ -135,8 +152,11 @@ def test_graph_status_matches_in_process_phases_and_settling(flown):
             settled.acceleration_duration + settled.coast_duration, abs=0.021)
         assert starts['FEEDBACK'] - t0 == pytest.approx(settled.predicted_open_loop_end,
                                                         abs=0.021)
+    if flown['planner'] == 'coasting':
         np.testing.assert_allclose(settled.gimbal_angles_at_coast,
                                    [np.pi / 2, 0.0, -np.pi / 2, -np.pi], atol=1e-9)
+    elif flown['planner'] == 'minimum_time':     # the CPS plan ends at rest, gimbals at 0
+        assert 18.0 < settled.predicted_open_loop_end < 25.0
     else:
         assert names == ['FEEDBACK', 'SETTLED']
 
@@ -160,6 +180,8 @@ def test_nan_target_rejected_and_attitude_kept(flown):
     ('cmg_steering', 'steering', 'steering_law', 'magic', 'unknown law'),
     ('cmg_steering', 'controller', 'control_law', 'pid', 'unknown law'),
     ('cmg_guidance', 'guidance', 'planner', 'astrology', 'unknown planner'),
+    ('cmg_guidance', 'guidance', 'minimum_time.n_nodes', '1', 'must be an integer >= 2'),
+    ('cmg_guidance', 'guidance', 'minimum_time.t_f_guesses', '[20.0, -1.0]', 'times > 0 s'),
 ])
 def test_invalid_parameter_stops_node_naming_it(log_dir, domain_base, package, executable,
                                                 parameter, value, message):

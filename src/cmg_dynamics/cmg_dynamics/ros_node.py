@@ -46,6 +46,7 @@ _TYPES = {
     'double[]': Parameter.Type.DOUBLE_ARRAY,
     'bool': Parameter.Type.BOOL,
     'int': Parameter.Type.INTEGER,
+    'int[]': Parameter.Type.INTEGER_ARRAY,
     'string': Parameter.Type.STRING,
     'string[]': Parameter.Type.STRING_ARRAY,
 }
@@ -80,6 +81,8 @@ def _coerce(name, kind, value):
         return [float(v) for v in value]
     if kind == 'int':
         return int(value)
+    if kind == 'int[]':
+        return [int(v) for v in value]
     if kind == 'bool':
         return bool(value)
     if kind == 'string[]':
@@ -96,7 +99,7 @@ def declare_parameters(node, table, defaults):
     node : rclpy.node.Node
         The node to declare them on.
     table : sequence of (name, kind, description)
-        kind is one of 'double', 'double[]', 'bool', 'int', 'string', 'string[]'.
+        kind is one of 'double', 'double[]', 'bool', 'int', 'int[]', 'string', 'string[]'.
     defaults : dict
         Default values by name (from the package YAML); overrides given with
         ``--ros-args -p`` or ``--params-file`` take precedence.

@@ -56,6 +56,16 @@ PARAMETERS = (
     ('settle.hold_time', 'double', 'for this long [s]'),
     ('rest_rate_tolerance', 'double', 'open-loop planners need |omega|, |theta_dot| below this'),
     ('status_period', 'double', 'simulated time between periodic status messages [s]'),
+    ('minimum_time.n_nodes', 'int', 'N of the CPS transcription (Table 4.3: 30)'),
+    ('minimum_time.n_terms', 'int', 'S of the CPS transcription (Table 4.3: 30)'),
+    ('minimum_time.t_f_guesses', 'double[]', 'initial final times of the multistart [s]'),
+    ('minimum_time.seeds', 'int[]', 'seeds of the random starts (plus the thesis guess)'),
+    ('minimum_time.max_iterations', 'int', 'IPOPT iteration cap of every solve'),
+    ('minimum_time.limit_margin', 'double', 'plans use v_m, a_m reduced by this fraction'),
+    ('quasi_minimum_time.n_intervals', 'int', "N of Asagiri's method (B.127)-(B.146)"),
+    ('quasi_minimum_time.initial_duration', 'double', 'first duration tried [s]'),
+    ('quasi_minimum_time.seed', 'int', 'random Newton start; < 0: xi_2 = 0'),
+    ('quasi_minimum_time.limit_margin', 'double', 'plans use v_m, a_m reduced by this'),
 )
 DEFAULTS = (('cmg_dynamics', 'spacecraft.param.yaml'),
             ('cmg_guidance', 'guidance.param.yaml'))
