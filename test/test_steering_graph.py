@@ -32,14 +32,11 @@ import time
 
 from cmg_bringup.graph import NodeProcesses
 from cmg_bringup.probe import LATCHED, RELIABLE
-from cmg_dynamics import plant_node
+from cmg_dynamics import plant_node, plants
 from cmg_dynamics.attitude import error_angle, error_quaternion, quat_from_axis_angle
-from cmg_guidance import scenario as scenario_module
 from cmg_guidance.scenario import AttitudeScenario, default_parameters
 from cmg_msgs.msg import ManeuverStatus
 from cmg_steering import chapter3, laws
-from cmg_steering.laws import (CmgSystem, control_laws_from_parameters,
-                               steering_law_from_parameters)
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
@@ -174,26 +171,14 @@ def slew(request, tmp_path_factory):
             'logs': {k: graph.log(k) for k in graph.processes}}
 
 
-def in_process_slew(slew, steering_law, monkeypatch):
-    """
-    Run the same slew in-process with the registry's laws in the scenario's place.
-
-    The scenario calls ``steer(steering, cmg, u_r, omega, theta, feedforward, t)``; it is
-    pointed at the registry's SteeringLaw.command, which for the pseudo-inverse laws is
-    that same ``steer`` and for IKSL the IKSL adapter the steering node runs.
-    """
+def in_process_slew(slew, steering_law):
+    """Run the same slew in process: AttitudeScenario builds the registry's laws as the nodes."""
     first = [s for s in slew['statuses'] if s.target_id == 1][0]
     k_target = int(round(first.target_time / 0.01)) - 1
     k_end = max(slew['states']) // STEP_NS
     values = default_parameters({'planner': 'feedback'})
-    scenario = AttitudeScenario(values)
     values.update(slew['case']['parameters'], steering_law=steering_law)
-    scenario.steering = steering_law_from_parameters(
-        values, CmgSystem('pyramid', scenario.plant_config.cmg))
-    scenario.controllers = control_laws_from_parameters(values)
-    monkeypatch.setattr(scenario_module, 'steer',
-                        lambda law, cmg, *args: law.command(*args))
-    return scenario.run([(k_target, Q_TARGET)], duration=k_end * 0.01)
+    return AttitudeScenario(values).run([(k_target, Q_TARGET)], duration=k_end * 0.01)
 
 
 def test_slew_with_the_selected_laws_settles_and_nodes_exit_cleanly(slew):
@@ -208,7 +193,7 @@ def test_slew_with_the_selected_laws_settles_and_nodes_exit_cleanly(slew):
         assert line in slew['logs'][label], slew['logs'][label]
 
 
-def test_slew_graph_equals_in_process_at_every_stamp(slew, monkeypatch):
+def test_slew_graph_equals_in_process_at_every_stamp(slew):
     states, joints = slew['states'], slew['joints']
     stamps = [s for s in sorted(states) if s in joints]
     k_end = max(states) // STEP_NS
@@ -218,7 +203,7 @@ def test_slew_graph_equals_in_process_at_every_stamp(slew, monkeypatch):
     graph_w = np.array([states[s][1] for s in stamps])
     graph_theta = np.array([joints[s][1] for s in stamps])
     assert all(joints[s][0] == ['cmg1', 'cmg2', 'cmg3', 'cmg4'] for s in stamps)
-    result = in_process_slew(slew, slew['case']['parameters']['steering_law'], monkeypatch)
+    result = in_process_slew(slew, slew['case']['parameters']['steering_law'])
     np.testing.assert_allclose(graph_q, result.q_BN[rows], rtol=0, atol=1e-9)
     np.testing.assert_allclose(graph_w, result.omega_BN_B[rows], rtol=0, atol=1e-9)
     np.testing.assert_allclose(graph_theta, result.theta[rows], rtol=0, atol=1e-9)
@@ -226,7 +211,7 @@ def test_slew_graph_equals_in_process_at_every_stamp(slew, monkeypatch):
     # The comparison can fail: GSR in place of the selected law moves the gimbals otherwise
     # (in-process: by 1.6e-2 rad against WSR, 4e-4 rad against IKSL, whose IKCP stays
     # close to the minimum-norm motion on a small slew), 1e4 x the tolerance above.
-    other = in_process_slew(slew, 'gsr', monkeypatch)
+    other = in_process_slew(slew, 'gsr')
     assert np.max(np.abs(graph_theta - other.theta[rows])) > 1e-5
 
 
@@ -326,6 +311,6 @@ def test_invalid_law_parameters_stop_the_node_naming_the_parameter(
 
 
 def test_plant_and_law_registry_know_the_same_cmg_systems():
-    assert plant_node.CMG_TYPES == laws.CMG_SYSTEMS
+    assert plants.CMG_TYPES == laws.CMG_SYSTEMS
     assert tuple(plant_node.CMG_GEOMETRY_PARAMETERS) == laws.CMG_SYSTEMS
     assert tuple(plant_node.CMG_PLANT_PARAMETERS) == laws.CMG_SYSTEMS

@@ -32,11 +32,13 @@ import pathlib
 import signal
 import subprocess
 
+from cmg_bringup.demo import publish_target
 from cmg_bringup.graph import NodeProcesses
 from cmg_bringup.probe import AttitudeProbe
 from cmg_dynamics.multibody import VsacPlant, VsacPlantConfig, VsacSpacecraft, VsacState
-from cmg_dynamics.plant_node import VsacJointPlant
+from cmg_dynamics.plants import VsacJointPlant
 from cmg_guidance.report import main as report_main, read_recording
+from cmg_guidance.scenario import AttitudeScenario, default_parameters
 from cmg_steering.vsac_scenarios import run_case, TABLE_5_4
 import numpy as np
 import pytest
@@ -55,12 +57,6 @@ NODES = (('controller', 'cmg_steering', 'controller'),
 
 def _fail_text(graph):
     return '\n'.join(f'--- {k}\n{graph.log(k)[-3000:]}' for k in graph.processes)
-
-
-def _target_yaml(case):
-    q = case.target
-    return ('{header: {frame_id: inertial}, quaternion: {x: %r, y: %r, z: %r, w: %r}}'
-            % tuple(float(v) for v in q))
 
 
 @pytest.fixture(scope='module', params=[5, 2])
@@ -88,11 +84,9 @@ def vsac_graph(request, tmp_path_factory):
             graph.start(label, package, executable, params)
         assert probe.wait_for(lambda p: len(p.states) > 10, 60.0, 90.0), \
             'the VSAC loop did not start:\n' + _fail_text(graph)
-        result = graph.run(['ros2', 'topic', 'pub', '--once', '-w', '1',
-                            '--max-wait-time-secs', '60', '/guidance/target_attitude',
-                            'geometry_msgs/msg/QuaternionStamped', _target_yaml(case)],
-                           timeout=120.0)
-        assert result.returncode == 0, result.stderr
+        # with the recorder, wait for two subscriptions of the target topic (the guidance's
+        # and the recorder's); publish_target repeats until the status reports the target
+        publish_target(graph, probe, case.target, subscribers=1 if recorder is None else 2)
         settled = probe.wait_for(
             lambda p: any(s.phase_name == 'SETTLED' and s.target_id == 1 for s in p.statuses),
             sim_timeout=150.0, wall_timeout=400.0)
@@ -114,16 +108,28 @@ def vsac_graph(request, tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def in_process(vsac_graph):
-    """Run the same case in process, target adopted at the graph's first target step."""
+    """
+    Run the same case in process, target adopted at the graph's first target step.
+
+    Returns the AttitudeScenario result (the nodes' cores and parameter files, the hinge
+    command as a rate on the wire as in the graph), the thesis-law run_case of the same
+    case, and the target step.
+    """
+    case = vsac_graph['case']
     first = [s for s in vsac_graph['statuses'] if s.target_id == 1][0]
     target_step = int(round(first.target_time / 0.01))
     k_end = max(vsac_graph['states']) // STEP_NS
-    run = run_case(vsac_graph['case'], duration=k_end * 0.01, target_step=target_step)
-    return run, target_step
+    values = default_parameters({'initial.gimbal_angles': list(case.theta_C0)},
+                                extra_files=[VSAC_YAML])
+    # handed over before the guidance update of step k, the target applies from k + 1
+    scenario = AttitudeScenario(values).run([(target_step - 1, case.target)],
+                                            duration=k_end * 0.01)
+    run = run_case(case, duration=k_end * 0.01, target_step=target_step)
+    return scenario, run, target_step
 
 
 def test_vsac_graph_equals_in_process_at_every_stamp(vsac_graph, in_process):
-    run, target_step = in_process
+    scenario, run, target_step = in_process
     states, joints = vsac_graph['states'], vsac_graph['joints']
     stamps = [s for s in sorted(states) if s in joints]
     assert all(s % STEP_NS == 0 for s in stamps)
@@ -138,13 +144,16 @@ def test_vsac_graph_equals_in_process_at_every_stamp(vsac_graph, in_process):
     w = np.array([states[s][1] for s in stamps])
     position = np.array([joints[s][1] for s in stamps])
     velocity = np.array([joints[s][2] for s in stamps])
-    # Same cores; the hinge command crosses the wire as a rate (theta_V_dot + a dt) and is
-    # turned back into a by the plant, a round-off difference (measured 1e-16 in process).
-    np.testing.assert_allclose(q, run.q_BN[rows], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(w, run.omega_BN_B[rows], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(position[:, :4], run.theta_V[rows], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(position[:, 4:], run.theta_C[rows], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(velocity[:, :4], run.theta_V_dot[rows], rtol=0, atol=1e-9)
+    # Same cores called in the same order with float64 on the wire: identical bits.
+    np.testing.assert_array_equal(q, scenario.q_BN[rows])
+    np.testing.assert_array_equal(w, scenario.omega_BN_B[rows])
+    np.testing.assert_array_equal(position, scenario.theta[rows])
+    np.testing.assert_array_equal(velocity, scenario.theta_dot[rows])
+    # run_case holds theta_V_ddot itself, not the rate theta_V_dot + a dt of the wire: a
+    # round-off difference, which a hinge sliding into its stop (Case 2) raises to 1e-9.
+    np.testing.assert_allclose(q, run.q_BN[rows], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(position[:, :4], run.theta_V[rows], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(position[:, 4:], run.theta_C[rows], rtol=0, atol=1e-8)
     # The comparison can fail: the literal thesis law (no hinge-rate damping) moves the
     # hinges otherwise.
     from cmg_steering.vsac_steering import VsacSteering
@@ -154,9 +163,11 @@ def test_vsac_graph_equals_in_process_at_every_stamp(vsac_graph, in_process):
 
 
 def test_vsac_graph_settles_to_0_1_deg_within_hinge_limits(vsac_graph, in_process):
-    run, target_step = in_process
+    scenario, run, target_step = in_process
     settled = [s for s in vsac_graph['statuses'] if s.phase_name == 'SETTLED'][0]
     assert settled.error_angle < np.radians(0.1)
+    expected = [s for s in scenario.statuses if s.phase == 'SETTLED'][0]
+    assert settled.settling_time == expected.settling_time
     # guidance: below the band since t_s (held 2 s); in process: below it from t_s on
     expected = run.settling_time() - target_step * 0.01
     assert settled.settling_time == pytest.approx(expected, abs=0.011)

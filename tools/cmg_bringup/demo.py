@@ -43,9 +43,13 @@ VSAC_YAML = ROOT / 'src' / 'cmg_steering' / 'config' / 'vsac.param.yaml'
 
 
 def target_yaml(q):
-    """Return the QuaternionStamped YAML of ``ros2 topic pub`` for q = (x, y, z, w)."""
+    """Return the QuaternionStamped YAML of ``ros2 topic pub`` for q = (x, y, z, w).
+
+    The numbers are written with repr, so the guidance receives q bit for bit.
+    """
+    x, y, z, w = (float(v) for v in q)
     return ('{header: {frame_id: inertial}, quaternion: '
-            f'{{x: {q[0]:.9f}, y: {q[1]:.9f}, z: {q[2]:.9f}, w: {q[3]:.9f}}}}}')
+            f'{{x: {x!r}, y: {y!r}, z: {z!r}, w: {w!r}}}}}')
 
 
 def cpu_seconds(pid):
@@ -58,17 +62,34 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def publish_target(graph, probe, q_target, tries=3):
+def publish_target(graph, probe, q_target, tries=3, subscribers=1):
     """
     Publish the target with ``ros2 topic pub --once`` until the guidance reports it.
 
-    ``-w 1`` makes the publisher wait for the guidance's subscription (discovery can
-    take seconds on a loaded machine); the status topic confirms the adoption.
+    ``-w N`` makes the publisher wait for N subscriptions (discovery can take seconds
+    on a loaded machine): the guidance's, plus the recorder's when ``ros2 bag record
+    -a`` runs (N = 2; with N = 1 the recorder alone may release the message before the
+    guidance has matched). The status topic confirms the adoption.
+
+    Parameters
+    ----------
+    graph : cmg_bringup.graph.NodeProcesses
+        Runs ``ros2 topic pub`` in the graph's domain.
+    probe : cmg_bringup.probe.AttitudeProbe
+        Follows the guidance status.
+    q_target : array_like, shape (4,)
+        Target attitude (x, y, z, w).
+    tries : int
+        Publications before giving up.
+    subscribers : int
+        Subscriptions of ``guidance/target_attitude`` to wait for.
+
     """
     before = probe.last_status()
     known = before.target_id if before is not None else 0
     for _ in range(tries):
-        pub = graph.run(['ros2', 'topic', 'pub', '--once', '-w', '1', '--max-wait-time-secs',
+        pub = graph.run(['ros2', 'topic', 'pub', '--once', '-w', str(subscribers),
+                         '--max-wait-time-secs',
                          '60', '/guidance/target_attitude',
                          'geometry_msgs/msg/QuaternionStamped', target_yaml(q_target)],
                         timeout=120.0)
@@ -135,7 +156,7 @@ def main(argv=None):
         q_target = quat_from_axis_angle(np.array(args.axis), math.radians(args.angle))
         print(f'[demo] publishing target {np.round(q_target, 7).tolist()} '
               f'({args.angle} deg about {list(args.axis)})', file=sys.stderr)
-        publish_target(graph, probe, q_target)
+        publish_target(graph, probe, q_target, subscribers=2)     # guidance + recorder
         deadline = time.monotonic() + args.timeout
         last_print = 0.0
         while time.monotonic() < deadline:

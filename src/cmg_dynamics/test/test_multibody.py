@@ -343,7 +343,7 @@ def test_vsac_plant_parameters_are_validated_naming_the_parameter(name, value, m
 
 def test_vsac_joint_command_is_the_hinge_rate_at_the_end_of_the_period():
     from cmg_dynamics.multibody import vsac_plant_from_parameters
-    from cmg_dynamics.plant_node import joint_names, joint_values, VsacJointPlant
+    from cmg_dynamics.plants import joint_names, joint_values, VsacJointPlant
     plant = VsacJointPlant(vsac_plant_from_parameters(vsac_values()))
     assert joint_names('vsac', 8) == ['hinge1', 'hinge2', 'hinge3', 'hinge4',
                                       'cmg1', 'cmg2', 'cmg3', 'cmg4']

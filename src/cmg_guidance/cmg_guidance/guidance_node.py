@@ -28,13 +28,12 @@ the pyramid parameters are not read.
 """
 
 from cmg_dynamics.lockstep import StampJoin
-from cmg_dynamics.plant import plant_config_from_parameters
-from cmg_dynamics.plant_node import cmg_type, gimbal_names
+from cmg_dynamics.plants import cmg_type, gimbal_names
 from cmg_dynamics.ros_node import (declare_parameters, LATCHED_QOS, LOOP_QOS, ns_to_stamp,
                                    package_defaults, run_node, stamp_to_ns)
 from cmg_guidance.maneuver import (guidance_config_from_parameters, ManeuverGuidance,
                                    PHASE_CODE)
-from cmg_guidance.scenario import make_planners
+from cmg_guidance.scenario import planners_for_system
 from cmg_msgs.msg import AttitudeReference, ManeuverStatus
 from geometry_msgs.msg import QuaternionStamped, Vector3
 from nav_msgs.msg import Odometry
@@ -103,16 +102,8 @@ class GuidanceNode(Node):
     def __init__(self):
         super().__init__('maneuver_guidance')
         values = declare_parameters(self, PARAMETERS, package_defaults(*DEFAULTS))
-        kind = cmg_type(values)
         config = guidance_config_from_parameters(values)
-        if kind == 'pyramid':
-            planners = make_planners(values, plant_config_from_parameters(values))
-        elif config.planner != 'feedback':
-            raise ValueError(f"parameter 'planner': {config.planner!r} plans for the SGCMG "
-                             f"pyramid; with cmg.type {kind!r} use 'feedback'")
-        else:
-            planners = {}
-        self._guidance = ManeuverGuidance(config, planners)
+        self._guidance = ManeuverGuidance(config, planners_for_system(values, cmg_type(values)))
         if not values['status_period'] > 0.0:
             raise ValueError(f"parameter 'status_period' must be > 0, got "
                              f"{values['status_period']}")

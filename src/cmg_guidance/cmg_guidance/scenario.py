@@ -22,6 +22,11 @@ equals it to round-off. Per control period k:
 2. controller(state_k, reference_k) -> u_r,k;
 3. steering(u_r,k, state_k, feedforward_k, t_k) -> gimbal rate command_k;
 4. plant.step(command_k) -> state_{k+1}.
+
+Every ``cmg.type`` runs (pyramid, array, vsdgcmg, vsac): the plant, the steering
+law and the control law are built from the parameters by the same functions the
+nodes call (:mod:`cmg_dynamics.plants`, :mod:`cmg_steering.laws`); the open-loop
+planners exist for the pyramid only (:func:`planners_for_system`).
 """
 
 from dataclasses import dataclass
@@ -29,14 +34,15 @@ import functools
 import pathlib
 
 from cmg_dynamics.attitude import dcm_from_quat
+from cmg_dynamics.multibody import vsac_spacecraft_from_parameters
 from cmg_dynamics.parameters import load_parameter_file, source_config_dir
-from cmg_dynamics.plant import (AttitudePlant, initial_state_from_parameters,
-                                plant_config_from_parameters)
+from cmg_dynamics.plant import plant_config_from_parameters
+from cmg_dynamics.plants import (cmg_type, joint_values, plant_from_parameters,
+                                 sgcmg_array_from_parameters)
 from cmg_guidance import coasting_planner, optimal_planners
 from cmg_guidance.maneuver import (guidance_config_from_parameters, ManeuverGuidance,
                                    PlanInfeasible)
-from cmg_steering.attitude_law import controllers_from_parameters
-from cmg_steering.steering_law import steer, steering_from_parameters
+from cmg_steering.laws import CmgSystem, control_laws_from_parameters, steering_law_from_parameters
 
 import numpy as np
 
@@ -89,6 +95,54 @@ def make_planners(values, plant_config):
     # CPS / QMT (cmg_guidance.optimal_planners): transcriptions built lazily
     planners.update(optimal_planners.optimal_planners_from_parameters(values, plant_config))
     return planners
+
+
+def planners_for_system(values, kind):
+    """
+    Return the planners of ``cmg.type`` ``kind``: all for the pyramid, none otherwise.
+
+    The coasting, minimum-time and quasi-minimum-time planners plan for the SGCMG
+    pyramid of ``cmg.*``; for another system only ``planner: feedback`` works.
+
+    Parameters
+    ----------
+    values : dict
+        Flat parameters ('planner', the pyramid's ``cmg.*``, planner settings).
+    kind : str
+        The validated ``cmg.type``.
+
+    Raises
+    ------
+    ValueError
+        Naming 'planner' for an open-loop planner on a system other than the pyramid.
+
+    """
+    if kind == 'pyramid':
+        return make_planners(values, plant_config_from_parameters(values))
+    planner = values.get('planner')
+    if planner != 'feedback':
+        raise ValueError(f"parameter 'planner': {planner!r} plans for the SGCMG pyramid; "
+                         f"with cmg.type {kind!r} use 'feedback'")
+    return {}
+
+
+def cmg_system_from_parameters(values, kind):
+    """
+    Return the :class:`cmg_steering.laws.CmgSystem` a steering law drives (as the node).
+
+    Parameters
+    ----------
+    values : dict
+        Flat parameters (the CMG geometry of ``kind``).
+    kind : str
+        The validated ``cmg.type``.
+
+    """
+    if kind == 'vsac':
+        return CmgSystem(kind, spacecraft=vsac_spacecraft_from_parameters(values))
+    if kind == 'vsdgcmg':
+        return CmgSystem(kind)
+    return CmgSystem(kind, sgcmg_array_from_parameters(values, kind))
 
 
 class PlannedManeuver:
@@ -168,21 +222,24 @@ class AttitudeScenario:
     Parameters
     ----------
     values : dict
-        Flat parameters (see :func:`default_parameters`).
+        Flat parameters (see :func:`default_parameters`), any ``cmg.type``.
 
     """
 
     def __init__(self, values):
         self.values = dict(values)
-        self.plant_config = plant_config_from_parameters(values)
-        self.controllers = controllers_from_parameters(values)
-        self.steering = steering_from_parameters(values)
+        self.kind = cmg_type(values)
+        self.controllers = control_laws_from_parameters(values)
+        self.system = cmg_system_from_parameters(values, self.kind)
+        self.steering = steering_law_from_parameters(values, self.system)
         self.guidance_config = guidance_config_from_parameters(values)
-        self.planners = make_planners(values, self.plant_config)
+        self.planners = planners_for_system(values, self.kind)
         self.guidance = ManeuverGuidance(self.guidance_config, self.planners)
-        self.plant = AttitudePlant(self.plant_config,
-                                   initial_state_from_parameters(values, self.plant_config))
+        self.plant = plant_from_parameters(values, self.kind)
+        self.plant_config = self.plant.config
         self.step_ns = self.guidance_config.step_ns
+        # as the steering node: VSDGCMG and VSAC laws on t_k = k dt, SGCMG laws on t_ns 1e-9
+        self._law_time_is_k_dt = self.kind in ('vsdgcmg', 'vsac')
 
     def run(self, targets, duration=None, stop_when_settled=False, max_duration=600.0):
         """
@@ -201,12 +258,11 @@ class AttitudeScenario:
             Simulated time to run when ``duration`` is None [s].
 
         """
-        cfg = self.plant_config
+        dt = self.plant_config.step_period
         pending = sorted(((int(k), np.asarray(q, dtype=float)) for k, q in targets),
                          key=lambda item: item[0])
         last_target_step = pending[-1][0] if pending else 0
-        n_steps = int(round((duration if duration is not None else max_duration)
-                            / cfg.step_period))
+        n_steps = int(round((duration if duration is not None else max_duration) / dt))
         rows = {key: [] for key in ('t', 'q', 'w', 'th', 'thd', 'cmd', 'tau', 'm', 'err',
                                     'phase')}
         statuses = []
@@ -216,20 +272,21 @@ class AttitudeScenario:
         for k in range(n_steps + 1):
             t_ns = k * self.step_ns
             state = self.plant.state
+            position, velocity = (np.array(v, dtype=float) for v in joint_values(state))
             while pending and pending[0][0] == k:
                 self.guidance.request_target(pending.pop(0)[1])
-            out = self.guidance.update(t_ns, state.q_BN, state.omega_BN_B, state.theta,
-                                       state.theta_dot)
+            out = self.guidance.update(t_ns, state.q_BN, state.omega_BN_B, position, velocity)
             controller = self.controllers[reference.gain_set]
             u_r = controller.control_torque(state.q_BN, reference.q_r, state.omega_BN_B,
                                             reference.omega_r, reference.omega_r_dot)
-            command = steer(self.steering, cfg.cmg, u_r, state.omega_BN_B, state.theta,
-                            feedforward, t_ns * 1e-9)
+            t_law = round(t_ns * 1e-9 / dt) * dt if self._law_time_is_k_dt else t_ns * 1e-9
+            command = self.steering.command(u_r, state.omega_BN_B, position, feedforward,
+                                            t_law, velocity)
             rows['t'].append(t_ns * 1e-9)
             rows['q'].append(state.q_BN)
             rows['w'].append(state.omega_BN_B)
-            rows['th'].append(state.theta)
-            rows['thd'].append(state.theta_dot)
+            rows['th'].append(position)
+            rows['thd'].append(velocity)
             rows['cmd'].append(command.theta_dot)
             rows['tau'].append(command.torque_request)
             rows['m'].append(command.singularity_measure)

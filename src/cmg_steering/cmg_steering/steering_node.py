@@ -38,8 +38,8 @@ doctoral thesis, Tokyo Tech, 2018.
 
 from cmg_dynamics.lockstep import StampJoin
 from cmg_dynamics.multibody import vsac_spacecraft_from_parameters
-from cmg_dynamics.plant_node import (CMG_GEOMETRY_PARAMETERS, joint_names,
-                                     sgcmg_array_from_parameters)
+from cmg_dynamics.plant_node import CMG_GEOMETRY_PARAMETERS
+from cmg_dynamics.plants import joint_names, sgcmg_array_from_parameters
 from cmg_dynamics.ros_node import (declare_parameters, LOOP_QOS, package_defaults, run_node,
                                    stamp_to_ns)
 from cmg_msgs.msg import SteeringState

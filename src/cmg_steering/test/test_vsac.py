@@ -219,7 +219,7 @@ def _node_path_run(case, steps, target_step):
     """Run the graph's cores in order: plant_node's VsacJointPlant, registry law, QF."""
     from cmg_dynamics.multibody import vsac_spacecraft_from_parameters
     from cmg_dynamics.parameters import load_parameter_file
-    from cmg_dynamics.plant_node import joint_values, plant_from_parameters
+    from cmg_dynamics.plants import joint_values, plant_from_parameters
     from cmg_dynamics.ros_node import package_defaults
     from cmg_steering import laws
     from cmg_steering.attitude_law import GAINS_SLEW
