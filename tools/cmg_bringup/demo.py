@@ -43,9 +43,16 @@ VSAC_YAML = ROOT / 'src' / 'cmg_steering' / 'config' / 'vsac.param.yaml'
 
 
 def target_yaml(q):
-    """Return the QuaternionStamped YAML of ``ros2 topic pub`` for q = (x, y, z, w).
+    """
+    Return the QuaternionStamped YAML of ``ros2 topic pub`` for q = (x, y, z, w).
 
     The numbers are written with repr, so the guidance receives q bit for bit.
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        The quaternion.
+
     """
     x, y, z, w = (float(v) for v in q)
     return ('{header: {frame_id: inertial}, quaternion: '

@@ -17,9 +17,10 @@ Attitude controller node: QF (B.53), modified QF (B.54) or sliding mode (B.59)-(
 The law is the parameter ``control_law`` (registry :mod:`cmg_steering.laws`):
 ``quaternion_feedback`` and ``modified_quaternion_feedback`` read the gains
 ``slew.k_q``, ``slew.k_omega``, ``cleanup.k_q``, ``cleanup.k_omega`` (multiples of
-J_s); ``sliding_mode`` reads ``sliding_mode.slew.p1``, ``sliding_mode.slew.k_p``,
+J_s, or of I with ``gain_basis: identity``, the absolute gains of Sec. 5.2.2);
+``sliding_mode`` reads ``sliding_mode.slew.p1``, ``sliding_mode.slew.k_p``,
 ``sliding_mode.cleanup.p1``, ``sliding_mode.cleanup.k_p`` (P1 = p1 I [1/s],
-p = k_p J_s [N m s]). An unknown law or a non-positive gain stops the node at
+p = k_p J_s or k_p I [N m s]). An unknown law or a non-positive gain stops the node at
 start-up with a message naming the parameter.
 
 Subscribes the plant state and the guidance's attitude reference; publishes the

@@ -166,21 +166,54 @@ class AttitudeController:
                                             self.K_q, self.K_omega)
 
 
+#: Values of the ``gain_basis`` parameter: gains are k J_s ('inertia') or k I ('identity').
+GAIN_BASES = ('inertia', 'identity')
+
+
+def gain_basis(values):
+    """
+    Return the matrix B the scalar gains multiply, K = k B, from ``gain_basis``.
+
+    'inertia' (default): B = J_s (``spacecraft.inertia``), the thesis' chapter-4 gains
+    (K_q = 0.08 J_s, ...); 'identity': B = I, absolute gains as in Sec. 5.2.2
+    (K_q = 0.1 I, K_omega = 0.8 I), where the spacecraft's inertia changes with its
+    shape.
+
+    Parameters
+    ----------
+    values : dict
+        Flat parameters ('gain_basis', 'spacecraft.inertia').
+
+    """
+    basis = str(values.get('gain_basis', 'inertia'))
+    if basis not in GAIN_BASES:
+        raise ValueError(f"parameter 'gain_basis': {basis!r} is not one of {GAIN_BASES}")
+    J = build('spacecraft.inertia', gain_matrix, 'inertia', require(values, 'spacecraft.inertia'))
+    return (J if basis == 'inertia' else np.eye(3)), J
+
+
 def controllers_from_parameters(values):
     """
     Return {GAINS_SLEW: controller, GAINS_CLEANUP: controller} of the flat parameters.
 
-    Gains are multiples of J_s: K_q = k_q J_s, K_omega = k_omega J_s ('slew.k_q',
-    'slew.k_omega', 'cleanup.k_q', 'cleanup.k_omega'), law 'control_law'.
+    Gains are multiples of J_s, or of I with ``gain_basis: identity``: K_q = k_q B,
+    K_omega = k_omega B ('slew.k_q', 'slew.k_omega', 'cleanup.k_q', 'cleanup.k_omega'),
+    law 'control_law'.
+
+    Parameters
+    ----------
+    values : dict
+        Flat parameters.
+
     """
     law = str(require(values, 'control_law'))
     if law not in LAW_NAMES:
         raise ValueError(f"parameter 'control_law': unknown law {law!r}; choose one of "
                          f'{LAW_NAMES}')
-    J = build('spacecraft.inertia', gain_matrix, 'inertia', require(values, 'spacecraft.inertia'))
+    B, J = gain_basis(values)
     out = {}
     for gain_set, prefix in ((GAINS_SLEW, 'slew'), (GAINS_CLEANUP, 'cleanup')):
         k_q = positive(values, f'{prefix}.k_q')
         k_omega = positive(values, f'{prefix}.k_omega')
-        out[gain_set] = AttitudeController(law, k_q * J, k_omega * J, J)
+        out[gain_set] = AttitudeController(law, k_q * B, k_omega * B, J)
     return out

@@ -540,13 +540,16 @@ def steering_law_from_parameters(values, system):
 # ---------------------------------------------------------------------------------------
 # Control laws
 
+_GAIN_BASIS = ('gain_basis', 'string', "gains are k J_s ('inertia') or absolute, k I "
+               "('identity', Sec. 5.2.2)")
 _QF_PARAMETERS = (
+    _GAIN_BASIS,
     ('slew.k_q', 'double', 'K_q = k_q J_s for feedback slews (Sec. 4.4.2: 0.08)'),
     ('slew.k_omega', 'double', 'K_omega = k_omega J_s for feedback slews (0.4)'),
     ('cleanup.k_q', 'double', 'K_q = k_q J_s after open-loop phases (Table 4.4: 0.7)'),
     ('cleanup.k_omega', 'double', 'K_omega = k_omega J_s after open-loop phases (1.0)'),
 )
-_SLIDING_MODE_PARAMETERS = tuple(
+_SLIDING_MODE_PARAMETERS = (_GAIN_BASIS,) + tuple(
     item for prefix, label in (('slew', 'feedback slews'), ('cleanup', 'after open loop'))
     for item in (
         (f'sliding_mode.{prefix}.p1', 'double', f'P1 = p1 I of Eq. (B.59) [1/s], {label}'),
@@ -561,12 +564,13 @@ def _build_quaternion_feedback(values):
 
 def _build_sliding_mode(values):
     J = build('spacecraft.inertia', validate_inertia, require(values, 'spacecraft.inertia'))
+    B, _ = attitude_law.gain_basis(values)
     out = {}
     for gain_set, prefix in ((attitude_law.GAINS_SLEW, 'slew'),
                              (attitude_law.GAINS_CLEANUP, 'cleanup')):
         p1 = positive(values, f'sliding_mode.{prefix}.p1')
         k_p = positive(values, f'sliding_mode.{prefix}.k_p')
-        out[gain_set] = SlidingModeController(p1 * np.eye(3), k_p * J, J)
+        out[gain_set] = SlidingModeController(p1 * np.eye(3), k_p * B, J)
     return out
 
 

@@ -3,6 +3,7 @@
   ros__parameters:
     control_law: quaternion_feedback   # quaternion_feedback (B.53) | modified_quaternion_feedback (B.54) |
                                        #   sliding_mode (B.59)-(B.65)   (registry: cmg_steering/laws.py)
+    gain_basis: inertia                # K = k J_s (chapter 4); identity: K = k I (absolute, Sec. 5.2.2)
     slew:                              # feedback-only slews: thesis Sec. 4.4.2 QF + GSR baseline
       k_q: 0.08                        # K_q = 0.08 J_s (printed "K_a")
       k_omega: 0.4                     # K_omega = 0.4 J_s

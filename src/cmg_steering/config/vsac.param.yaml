@@ -12,16 +12,15 @@
 # angles: -p "initial.gimbal_angles:=[...]").
 /**:
   ros__parameters:
-    spacecraft:                      # NOT the plant's inertia (it follows from the hinge angles):
-      inertia: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]   # the controller's gains are
-                                     #   k J_s, so J_s = I makes K_q, K_omega absolute
     cmg:
       type: vsac
       wheel_momentum: 0.05269581853425376   # [N m s] J_W Omega = 209.67e-7 kg m^2 x 24000 rpm,
                                      #   Table 5.2 (the chapter-4 default is the rounded 0.0527)
       max_gimbal_rate: .inf          # Sec. 5.2.2 states no gimbal (or hinge) limits
       max_gimbal_acceleration: .inf
-    control_law: quaternion_feedback # (B.53), omega_r = 0
+    control_law: quaternion_feedback # (B.53), omega_r = 0 (spacecraft.inertia is not used: the
+                                     #   plant's inertia follows from the hinge angles)
+    gain_basis: identity             # absolute gains K = k I, as Sec. 5.2.2 states them
     slew:
       k_q: 0.1                       # K_q = 0.1 I, Sec. 5.2.2
       k_omega: 0.8                   # K_omega = 0.8 I

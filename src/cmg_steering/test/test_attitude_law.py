@@ -59,3 +59,18 @@ def test_controllers_from_parameters_and_validation():
             controllers_from_parameters(dict(values, **{name: bad}))
     with pytest.raises(ValueError, match='unknown control law'):
         AttitudeController('pid', J_S, J_S, J_S)
+
+
+def test_gain_basis_identity_gives_absolute_gains_and_bad_values_name_the_parameter():
+    from cmg_steering.attitude_law import GAINS_SLEW
+    inertia = [2.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 4.0]
+    values = {'control_law': 'quaternion_feedback', 'spacecraft.inertia': inertia,
+              'slew.k_q': 0.1, 'slew.k_omega': 0.8, 'cleanup.k_q': 0.7, 'cleanup.k_omega': 1.0}
+    scaled = controllers_from_parameters(values)[GAINS_SLEW]
+    np.testing.assert_array_equal(scaled.K_q, np.diag([0.2, 0.30000000000000004, 0.4]))
+    absolute = controllers_from_parameters(dict(values, gain_basis='identity'))[GAINS_SLEW]
+    np.testing.assert_array_equal(absolute.K_q, 0.1 * np.eye(3))
+    np.testing.assert_array_equal(absolute.K_omega, 0.8 * np.eye(3))
+    np.testing.assert_array_equal(absolute.J_s, np.diag([2.0, 3.0, 4.0]))
+    with pytest.raises(ValueError, match="parameter 'gain_basis': 'mass'"):
+        controllers_from_parameters(dict(values, gain_basis='mass'))
