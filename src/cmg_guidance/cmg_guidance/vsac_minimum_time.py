@@ -51,10 +51,21 @@ Notes
     :data:`MOMENTUM_SCALE` (same roots, no 1/t_f);
   - the thesis used MATLAB ``fmincon`` (interior point); here IPOPT.
 
+* The flyable ('dense') formulation tightens (5.33) to
+  |theta_V| <= theta_Vmax - :data:`FLYABLE_HINGE_ANGLE_MARGIN` (0.5 deg) at the
+  nodes and on the check grid: +-theta_Vmax is a hard stop of the plant, and a
+  plan that rides it exactly is clipped by the zero-order-hold flight (the
+  plant's hinge angle differs from the polynomial by O(dt^2) between samples).
+  The 'nodes' formulation keeps the thesis bound theta_Vmax.
+
 * (5.33) runs over i = 2..N (the final hinge angle is free but bounded) and the
   rate/acceleration limits over the interior nodes i = 2..N-1 (ambiguity 28).
 * ``'vsac_only'`` / ``'cmg_only'`` drop the gimbal / hinge coefficients from
   the NLP; their plans carry zero coefficients for the missing joints.
+* With Table 5.6 as printed the optima are about 10 % slower than Tables 5.7-5.8;
+  with the gimbal-acceleration limit (5.37) inactive they agree within 3 % in 13 of
+  the 16 cases (the gap study in ``docs/chapter5_minimum_time.md``). The default
+  keeps the printed limit.
 * The geometry and rod numbering are those of ``multibody.py`` (rods 1..4 at
   azimuth 0, 90, 180, 270 deg); H_omega(0) = diag(3.584, 3.584, 6.121) kg m^2,
   Table 4.3's J, so ``'cmg_only'`` is the chapter-4 problem on the Table 5.5 axes.
@@ -81,6 +92,10 @@ MOMENTUM_SCALE = 0.1
 #: Accepted relative excess of |theta_V| over theta_Vmax on the 'dense' check grid [-]
 #: (the +-90 deg range is a hard stop of the plant, unlike the rate limits).
 HINGE_ANGLE_TOLERANCE = 1e-6
+#: Hinge-angle margin of the flyable ('dense') formulation [rad]: its plans keep
+#: |theta_V| <= theta_Vmax - margin, so the ZOH feedforward never touches the plant's
+#: +-theta_Vmax hard stop (a plan riding the stop ends off target). 'nodes' keeps 0 (5.33).
+FLYABLE_HINGE_ANGLE_MARGIN = float(np.deg2rad(0.5))
 #: Table 5.6 wheel momentum h_W [N m s] (the feedback study uses 0.0527, ambiguity 23).
 TABLE_5_6_WHEEL_MOMENTUM = 0.086
 #: Eigen angles phi_r of Cases iS and iL [rad], Sec. 5.3.3.
@@ -616,7 +631,8 @@ class VsacSlewTranscription:
     (t_f/2)[4/(1+sigma^2)^2 H_omega(theta_V) B^T sigma_dot + H_thetaV theta_V_dot
     + h_c(theta_C)] = 0 with the symbolic multibody matrices of
     :func:`momentum_matrices_casadi`; (5.30)-(5.32) boundary conditions (final
-    hinge angle free); (5.33) |theta_V| <= theta_Vmax at i = 2..N; (5.34)-(5.37)
+    hinge angle free); (5.33) |theta_V| <= theta_Vmax - ``hinge_angle_margin`` at
+    i = 2..N; (5.34)-(5.37)
     rate/acceleration limits at the interior nodes (and, for 'dense', at the
     points added by the exchange loop: solve, sample on a check grid, add the
     local maxima above ``1 + dense_tolerance`` times a limit, re-solve warm).
@@ -644,6 +660,9 @@ class VsacSlewTranscription:
         Largest number of re-solves of the exchange loop.
     solver_options : dict, optional
         CasADi/IPOPT options overriding ``DEFAULT_IPOPT_OPTIONS``.
+    hinge_angle_margin : float, optional
+        The hinge-angle bound is theta_Vmax - margin [rad]; default 0 for
+        'nodes' (thesis, Eq. 5.33) and :data:`FLYABLE_HINGE_ANGLE_MARGIN` for 'dense'.
 
     """
 
@@ -651,7 +670,8 @@ class VsacSlewTranscription:
 
     def __init__(self, spacecraft=None, variant='vsac_cmg', n_nodes=30, n_terms=30,
                  constraint_points='nodes', dense_points=3000, dense_tolerance=2e-3,
-                 max_extra_points=480, max_rounds=20, solver_options=None):
+                 max_extra_points=480, max_rounds=20, solver_options=None,
+                 hinge_angle_margin=None):
         if variant not in VARIANTS:
             raise ValueError(f'variant must be one of {VARIANTS}, got {variant!r}')
         if constraint_points not in CONSTRAINT_POINTS:
@@ -663,6 +683,12 @@ class VsacSlewTranscription:
                 raise ValueError(f'{name} must be an integer >= 1, got {value}')
         if not (np.isfinite(dense_tolerance) and dense_tolerance >= 0.0):
             raise ValueError(f'dense_tolerance must be >= 0, got {dense_tolerance}')
+        if hinge_angle_margin is None:
+            hinge_angle_margin = (FLYABLE_HINGE_ANGLE_MARGIN if constraint_points == 'dense'
+                                  else 0.0)
+        if not (np.isfinite(hinge_angle_margin) and hinge_angle_margin >= 0.0):
+            raise ValueError(f'hinge_angle_margin must be >= 0 rad, got {hinge_angle_margin}')
+        self.hinge_angle_margin = float(hinge_angle_margin)
         if spacecraft is None:
             spacecraft = VsacSpacecraft.hibari(wheel_momentum=TABLE_5_6_WHEEL_MOMENTUM)
         if not isinstance(spacecraft, VsacSpacecraft):
@@ -801,20 +827,44 @@ class VsacSlewTranscription:
     def __repr__(self):
         return (f'VsacSlewTranscription(variant={self.variant!r}, '
                 f'n_nodes={self.basis.n_nodes}, n_terms={self.basis.n_terms}, '
-                f'constraint_points={self.constraint_points!r})')
+                f'constraint_points={self.constraint_points!r}, '
+                f'hinge_angle_margin={self.hinge_angle_margin!r})')
 
-    @staticmethod
-    def parameters(problem):
-        """Return the NLP parameters: sigma(t_f), h_W, beta and the five limits."""
+    def hinge_angle_bound(self, problem):
+        """
+        Return the hinge-angle bound of this NLP, theta_Vmax - margin (Eq. 5.33) [rad].
+
+        Parameters
+        ----------
+        problem : VsacSlew
+            The slew (its theta_Vmax).
+
+        """
+        bound = problem.max_hinge_angle - self.hinge_angle_margin
+        if bound <= 0.0:
+            raise ValueError(f'hinge_angle_margin {self.hinge_angle_margin} rad leaves no '
+                             f'hinge range (theta_Vmax = {problem.max_hinge_angle} rad)')
+        return bound
+
+    def parameters(self, problem):
+        """
+        Return the NLP parameters: sigma(t_f), h_W, beta and the five limits.
+
+        Parameters
+        ----------
+        problem : VsacSlew
+            The slew.
+
+        """
         cmg = problem.spacecraft.cmg
         return np.concatenate([problem.target_mrp, [
-            cmg.wheel_momentum, cmg.skew_angle, problem.max_hinge_angle,
+            cmg.wheel_momentum, cmg.skew_angle, self.hinge_angle_bound(problem),
             problem.max_hinge_rate, problem.max_hinge_acceleration, problem.max_gimbal_rate,
             problem.max_gimbal_acceleration]])
 
     def _joint_limits(self, problem):
         """Return the (angle, rate, acceleration) limits of each NLP joint column."""
-        angle = [problem.max_hinge_angle] * self.n_hinges + [np.inf] * self.n_gimbals
+        angle = [self.hinge_angle_bound(problem)] * self.n_hinges + [np.inf] * self.n_gimbals
         rate = ([problem.max_hinge_rate] * self.n_hinges
                 + [problem.max_gimbal_rate] * self.n_gimbals)
         acc = ([problem.max_hinge_acceleration] * self.n_hinges

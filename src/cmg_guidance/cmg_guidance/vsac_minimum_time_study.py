@@ -24,16 +24,20 @@ refinement (limits also between the nodes), which is then flown as feedforward
 through the VSAC plant. The VSAC-only and CMG-only baselines of Fig. 5.23 are
 solved in the thesis formulation. The command prints the results next to
 Tables 5.7-5.8 and the Sec. 5.3.3 text (5.0 s and 16.7 s VSAC-only for 1S / 4S,
-the averages 11.1 % and 10.5 %), writes a CSV and PNGs; progress goes to stderr.
+the averages 11.1 % and 10.5 %), writes a CSV, a Markdown table and PNGs; progress
+goes to stderr. ``--wheel-momentum`` and ``--max-gimbal-acceleration`` replace one
+Table 5.6 value for a sensitivity run (e.g. 1000 rad/s^2: (5.37) inactive).
 """
 
 import argparse
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import os
 import sys
 import time
 
+from cmg_dynamics.attitude import error_angle
+from cmg_dynamics.multibody import VsacSpacecraft
 from cmg_guidance.vsac_minimum_time import (
     multistart_vsac_slew, plan_vsac_slew, TEXT_AVERAGE_RATIOS, TEXT_VSAC_ONLY, thesis_time,
     VsacSlew, VsacSlewTranscription)
@@ -46,7 +50,6 @@ T_F_GUESSES = {
     ('cmg_only', 'S'): (5.0, 10.0), ('cmg_only', 'L'): (15.0, 30.0),
     ('vsac_only', 'S'): (20.0, 40.0), ('vsac_only', 'L'): (60.0, 120.0),
 }
-HISTORY_CASES = ('1S', '8S', '1L')
 CSV_FIELDS = ('case', 'thesis_t_f', 'nodes_t_f', 'nodes_rel_diff', 'flyable_t_f',
               'flyable_rel_diff', 'nodes_max_excess_100hz', 'flyable_max_excess_100hz',
               'flyable_flight_error_deg', 'nodes_flight_error_deg', 'flyable_hinge_stops',
@@ -98,7 +101,31 @@ def _t_f(plan):
     return plan.t_f if plan is not None and plan.success else float('nan')
 
 
-def solve_case(name, transcriptions, seeds, variants, flyable=True, log=None):
+def case_problem(name, wheel_momentum=None, max_gimbal_acceleration=None):
+    """
+    Return the VsacSlew of a case: Table 5.6, or with one parameter changed (sensitivity).
+
+    Parameters
+    ----------
+    name : str
+        '1S'..'8L'.
+    wheel_momentum : float, optional
+        h_W [N m s] instead of Table 5.6's 0.086.
+    max_gimbal_acceleration : float, optional
+        theta_ddot_Cmax [rad/s^2] instead of Table 5.6's 1 (Eq. 5.22).
+
+    """
+    case, size = parse_case(name)
+    spacecraft = None
+    if wheel_momentum is not None:
+        spacecraft = VsacSpacecraft.hibari(wheel_momentum=wheel_momentum)
+    problem = VsacSlew.table_5_6(case, size, spacecraft)
+    if max_gimbal_acceleration is not None:
+        problem = replace(problem, max_gimbal_acceleration=max_gimbal_acceleration)
+    return problem
+
+
+def solve_case(name, transcriptions, seeds, variants, flyable=True, log=None, problem=None):
     """
     Solve one case: VSAC + CMG (nodes + flyable), then the requested baselines.
 
@@ -116,6 +143,8 @@ def solve_case(name, transcriptions, seeds, variants, flyable=True, log=None):
         Also refine into a flyable plan and fly both plans.
     log : callable, optional
         Receives progress lines.
+    problem : VsacSlew, optional
+        The slew (default: Table 5.6, :func:`case_problem`).
 
     Returns
     -------
@@ -124,7 +153,8 @@ def solve_case(name, transcriptions, seeds, variants, flyable=True, log=None):
     """
     log = log or (lambda text: None)
     case, size = parse_case(name)
-    problem = VsacSlew.table_5_6(case, size)
+    if problem is None:
+        problem = case_problem(name)
     start = time.perf_counter()
     guesses = T_F_GUESSES[('vsac_cmg', size)]
     flights = {}
@@ -202,19 +232,22 @@ def format_report(rows):
     """Return the comparison table and the Sec. 5.3.3 figures as text."""
     lines = ['VSAC + SGCMG minimum-time slews, Sec. 5.3.3 (t_f in s; rel. = vs Tables 5.7/5.8)',
              f'{"case":>4} {"thesis":>7} {"nodes":>7} {"rel.":>7} {"flyable":>8} {"rel.":>7} '
-             f'{"excess":>7} {"fly err":>8} {"VSAC":>8} {"CMG":>7} {"ratio":>6} {"starts":>6}',
+             f'{"exc.N":>6} {"exc.F":>6} {"fly err":>8} {"stops":>5} {"VSAC":>8} {"CMG":>7} '
+             f'{"ratio":>6} {"starts":>6}',
              ]
     for r in rows:
         lines.append(
             f'{r["case"]:>4} {r["thesis_t_f"]:7.2f} {r["nodes_t_f"]:7.3f} '
             f'{100 * r["nodes_rel_diff"]:+6.1f}% {r["flyable_t_f"]:8.3f} '
-            f'{100 * r["flyable_rel_diff"]:+6.1f}% {r["nodes_max_excess_100hz"]:7.3f} '
-            f'{r["flyable_flight_error_deg"]:8.1e} {r["vsac_only_t_f"]:8.2f} '
+            f'{100 * r["flyable_rel_diff"]:+6.1f}% {r["nodes_max_excess_100hz"]:6.3f} '
+            f'{r["flyable_max_excess_100hz"]:6.3f} '
+            f'{r["flyable_flight_error_deg"]:8.1e} {r["flyable_hinge_stops"]:5d} '
+            f'{r["vsac_only_t_f"]:8.2f} '
             f'{r["cmg_only_t_f"]:7.2f} {100 * r["ratio_to_vsac_only"]:5.1f}% '
             f'{r["starts_ok"]:>6}')
-    lines.append('excess: largest |value|/limit of the nodes-only plan re-sampled at 100 Hz; '
-                 'fly err: end error of the flyable plan flown through VsacPlant [deg]; '
-                 'ratio: nodes t_f / VSAC-only t_f')
+    lines.append('exc.N / exc.F: largest |value|/limit of the nodes-only / flyable plan '
+                 're-sampled at 100 Hz; fly err: end error of the flyable plan flown through '
+                 'VsacPlant [deg]; stops: its hinge hard stops; ratio: nodes t_f / VSAC-only t_f')
     by_case = {r['case']: r for r in rows}
     for name, text in TEXT_VSAC_ONLY.items():
         if name in by_case:
@@ -231,6 +264,32 @@ def format_report(rows):
     return '\n'.join(lines)
 
 
+def format_markdown(rows):
+    """
+    Return the comparison with Tables 5.7-5.8 as a Markdown table.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`case_row` results.
+
+    """
+    lines = ['| case | thesis t_f [s] | nodes t_f [s] | diff | flyable t_f [s] | diff '
+             '| 100 Hz excess nodes / flyable | flight error [deg] | hinge stops '
+             '| VSAC only [s] | CMG only [s] | nodes / VSAC only |',
+             '|' + '---|' * 12]
+    for r in rows:
+        lines.append(
+            f'| {r["case"]} | {r["thesis_t_f"]:.2f} | {r["nodes_t_f"]:.3f} '
+            f'| {100 * r["nodes_rel_diff"]:+.1f} % | {r["flyable_t_f"]:.3f} '
+            f'| {100 * r["flyable_rel_diff"]:+.1f} % '
+            f'| {r["nodes_max_excess_100hz"]:.3f} / {r["flyable_max_excess_100hz"]:.4f} '
+            f'| {r["flyable_flight_error_deg"]:.1e} | {r["flyable_hinge_stops"]} '
+            f'| {r["vsac_only_t_f"]:.3f} | {r["cmg_only_t_f"]:.3f} '
+            f'| {100 * r["ratio_to_vsac_only"]:.1f} % |')
+    return '\n'.join(lines)
+
+
 def write_csv(rows, path):
     """Write the rows to ``path``."""
     with open(path, 'w', newline='') as stream:
@@ -239,8 +298,68 @@ def write_csv(rows, path):
         writer.writerows(rows)
 
 
+def plot_history(name, plan, flight, output_dir, plt):
+    """
+    Write one case's plan: error angle, hinge angles, gimbal angles, det(H_VC H_VC^T).
+
+    The error angle is that of the planned attitude, Eq. (2.52) from sigma(t), and
+    (if given) of the feedforward flight through the plant; det(H_VC H_VC^T) is the
+    thesis' "condition number" (Sec. 5.2.2) along the planned joint angles.
+
+    Parameters
+    ----------
+    name : str
+        Case name ('1S'..'8L').
+    plan : VsacPlan
+        The plan (flyable if there is one).
+    flight : FlightResult or None
+        Its flight through the VSAC plant.
+    output_dir : str
+        Directory of the PNG.
+    plt : module
+        matplotlib.pyplot (Agg backend).
+
+    """
+    t = np.linspace(0.0, plan.t_f, 400)
+    q_r = plan.problem.target_quaternion
+    spacecraft = plan.problem.spacecraft
+    theta_V, theta_C = plan.theta_V(t), plan.theta_C(t)
+    fig, axes = plt.subplots(4, 1, figsize=(7, 10), sharex=True)
+    planned = [error_angle(q, q_r) for q in plan.quaternion(t)]
+    axes[0].semilogy(t, np.maximum(np.rad2deg(planned), 1e-6), label='plan')
+    if flight is not None:
+        flown = [error_angle(q, q_r) for q in flight.q_BN]
+        axes[0].semilogy(flight.times, np.maximum(np.rad2deg(flown), 1e-6), '--',
+                         label='flown through the plant')
+    axes[0].set_ylabel('error angle [deg]')
+    axes[0].legend(fontsize=7)
+    axes[1].plot(t, np.rad2deg(theta_V))
+    for limit in (-90.0, 90.0):
+        axes[1].axhline(limit, color='k', lw=0.5, ls='--')
+    axes[1].set_ylabel('theta_V [deg]')
+    axes[1].legend([f'hinge {i}' for i in range(1, 5)], fontsize=7, ncol=4)
+    axes[2].plot(t, np.rad2deg(theta_C))
+    axes[2].set_ylabel('theta_C [deg]')
+    axes[2].legend([f'gimbal {i}' for i in range(1, 5)], fontsize=7, ncol=4)
+    det = []
+    for tv, tc in zip(theta_V, theta_C):
+        H = spacecraft.steering_jacobian(tv, tc)
+        det.append(np.linalg.det(H @ H.T))
+    axes[3].semilogy(t, np.maximum(det, 1e-30))
+    axes[3].set_ylabel('det(H_VC H_VC^T)')
+    axes[3].set_xlabel('t [s]')
+    axes[0].set_title(f'Case {name} ({plan.constraint_points}), t_f = {plan.t_f:.2f} s')
+    for a in axes:
+        a.grid(alpha=0.3, which='both')
+    path = os.path.join(output_dir, f'vsac_minimum_time_{name}.png')
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def plot_figures(results, rows, output_dir):
-    """Write the t_f bar chart (Fig. 5.23 style) and joint histories; return the paths."""
+    """Write the t_f bar chart (Fig. 5.23 style) and every case's history; return the paths."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -267,27 +386,10 @@ def plot_figures(results, rows, output_dir):
     paths.append(path)
     for result in results:
         plan = result.flyable if result.flyable is not None else result.nodes.best
-        if result.name not in HISTORY_CASES or not plan.success:
+        if not plan.success:
             continue
-        t = np.linspace(0.0, plan.t_f, 400)
-        fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-        axes[0].plot(t, np.rad2deg(plan.theta_V(t)))
-        axes[0].set_ylabel('theta_V [deg]')
-        axes[0].legend([f'hinge {i}' for i in range(1, 5)], fontsize=7)
-        axes[1].plot(t, np.rad2deg(plan.theta_C(t)))
-        axes[1].set_ylabel('theta_C [deg]')
-        axes[1].legend([f'gimbal {i}' for i in range(1, 5)], fontsize=7)
-        axes[2].plot(t, np.rad2deg(plan.body_rate(t)))
-        axes[2].set_ylabel('omega [deg/s]')
-        axes[2].set_xlabel('t [s]')
-        axes[0].set_title(f'Case {result.name} ({plan.constraint_points}), t_f = {plan.t_f:.2f} s')
-        for a in axes:
-            a.grid(alpha=0.3)
-        path = os.path.join(output_dir, f'vsac_minimum_time_{result.name}.png')
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(plot_history(result.name, plan, result.flights.get(
+            'flyable' if result.flyable is not None else 'nodes'), output_dir, plt))
     return paths
 
 
@@ -307,7 +409,15 @@ def main(argv=None):
     parser.add_argument('--no-flyable', action='store_true',
                         help='skip the dense refinement and the flights')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNGs')
+    parser.add_argument('--wheel-momentum', type=float, default=None,
+                        help='sensitivity: h_W [N m s] instead of Table 5.6 (0.086)')
+    parser.add_argument('--max-gimbal-acceleration', type=float, default=None,
+                        help='sensitivity: gimbal acceleration limit [rad/s^2] instead of '
+                             'Table 5.6 (1)')
     args = parser.parse_args(argv)
+    for value in (args.wheel_momentum, args.max_gimbal_acceleration):
+        if value is not None and not (np.isfinite(value) and value > 0.0):
+            parser.error(f'sensitivity values must be > 0, got {value}')
     names = list(args.cases)
     try:
         for name in names:
@@ -331,13 +441,22 @@ def main(argv=None):
     csv_path = os.path.join(args.output_dir, 'vsac_minimum_time.csv')
     for k, name in enumerate(names, 1):
         log(f'[{k}/{len(names)}] case {name} ...')
+        problem = case_problem(name, args.wheel_momentum, args.max_gimbal_acceleration)
         results.append(solve_case(name, transcriptions, args.seeds, args.variants,
-                                  not args.no_flyable, log))
+                                  not args.no_flyable, log, problem))
         rows.append(case_row(results[-1]))
         write_csv(rows, csv_path)     # rewritten after every case: partial runs keep results
         log(f'[{k}/{len(names)}] case {name} done in {results[-1].seconds:.0f} s')
+    if args.wheel_momentum is not None or args.max_gimbal_acceleration is not None:
+        print(f'SENSITIVITY RUN (not Table 5.6): h_W = {args.wheel_momentum} N m s, '
+              f'gimbal acceleration limit = {args.max_gimbal_acceleration} rad/s^2 '
+              '(None: Table 5.6)')
     print(format_report(rows))
     print(f'wrote {csv_path}')
+    md_path = os.path.join(args.output_dir, 'vsac_minimum_time.md')
+    with open(md_path, 'w') as stream:
+        stream.write(format_markdown(rows) + '\n')
+    print(f'wrote {md_path}')
     if not args.no_plots:
         for path in plot_figures(results, rows, args.output_dir):
             print(f'wrote {path}')

@@ -13,13 +13,16 @@
 # limitations under the License.
 """Tests of the chapter-5 minimum-time plans, Eqs. (5.14)-(5.38), Tables 5.5-5.6."""
 
+from dataclasses import replace
+
 import casadi as ca
 from cmg_dynamics.attitude import mrp_kinematics_matrix
 from cmg_dynamics.multibody import VsacSpacecraft
 from cmg_guidance.minimum_time import PyramidSlew, PyramidSlewTranscription
 from cmg_guidance.vsac_minimum_time import (
-    momentum_matrices_casadi, multistart_vsac_slew, random_joint_perturbations, table_5_5_axis,
-    TEXT_VSAC_ONLY, VsacSlew, VsacSlewTranscription)
+    FLYABLE_HINGE_ANGLE_MARGIN, momentum_matrices_casadi, multistart_vsac_slew,
+    random_joint_perturbations, table_5_5_axis, TEXT_VSAC_ONLY, thesis_time, VsacSlew,
+    VsacSlewTranscription)
 import numpy as np
 import pytest
 
@@ -70,6 +73,12 @@ def test_problem_rejects_bad_input():
         VsacSlew.table_5_6(1, 'M')
     with pytest.raises(ValueError, match='variant'):
         VsacSlewTranscription(variant='rw_only')
+    with pytest.raises(ValueError, match='hinge_angle_margin'):
+        VsacSlewTranscription(variant='cmg_only', n_nodes=8, n_terms=8, hinge_angle_margin=-0.1)
+    too_wide = VsacSlewTranscription(variant='vsac_only', n_nodes=8, n_terms=8,
+                                     hinge_angle_margin=2.0)
+    with pytest.raises(ValueError, match='no hinge range'):
+        too_wide.solve(VsacSlew.table_5_6(1, 'S'), 5.0)
 
 
 # --------------------------------------------------------------------------------------
@@ -92,6 +101,19 @@ def vsac_only_1s(vsac_only_nodes):
 def vsac_only_1s_flyable(vsac_only_1s):
     dense = VsacSlewTranscription(variant='vsac_only', constraint_points='dense')
     return dense.solve(vsac_only_1s.best.problem, initial_plan=vsac_only_1s.best)
+
+
+@pytest.fixture(scope='module')
+def vsac_cmg_nodes():
+    return VsacSlewTranscription(variant='vsac_cmg')
+
+
+@pytest.fixture(scope='module')
+def vsac_cmg_2l(vsac_cmg_nodes):
+    """Case 2L, VSAC + CMG: the thesis start, then the flyable refinement (hinge margin)."""
+    nodes = vsac_cmg_nodes.solve(VsacSlew.table_5_6(2, 'L'), 15.0)
+    dense = VsacSlewTranscription(variant='vsac_cmg', constraint_points='dense')
+    return nodes, dense.solve(nodes.problem, initial_plan=nodes), dense
 
 
 @pytest.fixture(scope='module')
@@ -199,6 +221,40 @@ def test_nodes_only_plan_flown_through_the_limited_plant_misses_the_target(vsac_
     assert np.rad2deg(flight.error_angle) > 0.01
 
 
+def test_hinge_margin_defaults_keep_the_thesis_bound_for_nodes_only(vsac_cmg_nodes):
+    # (5.33) unchanged for the thesis formulation; 0.5 deg below the stop for 'dense'
+    problem = VsacSlew.table_5_6(2, 'L')
+    assert vsac_cmg_nodes.hinge_angle_margin == 0.0
+    assert vsac_cmg_nodes.hinge_angle_bound(problem) == problem.max_hinge_angle
+    assert FLYABLE_HINGE_ANGLE_MARGIN == pytest.approx(np.deg2rad(0.5))
+
+
+def test_case_2l_nodes_plan_rides_the_90_deg_hinge_stop(vsac_cmg_2l):
+    nodes, _, _ = vsac_cmg_2l
+    assert nodes.success, nodes.status
+    momentum, limits = node_residuals(nodes)
+    assert momentum < 1e-7 and max(limits.values()) <= 1.0 + LIMIT_TOLERANCE
+    assert limits['hinge_angle'] > 1.0 - 1e-6      # the bound of (5.33) is active
+
+
+def test_case_2l_flyable_plan_keeps_the_hinge_margin_and_lands_within_0_01_deg(vsac_cmg_2l):
+    nodes, flyable, dense = vsac_cmg_2l
+    assert flyable.success, flyable.status
+    assert dense.hinge_angle_margin == FLYABLE_HINGE_ANGLE_MARGIN
+    t = np.linspace(0.0, flyable.t_f, 20001)
+    bound = flyable.problem.max_hinge_angle - FLYABLE_HINGE_ANGLE_MARGIN
+    assert np.max(np.abs(flyable.theta_V(t))) <= bound * (1.0 + 1e-5)
+    assert max(flyable.limit_excess(0.01).values()) <= 1.02
+    assert nodes.t_f <= flyable.t_f <= 1.02 * nodes.t_f
+    assert_boundary_conditions(flyable)
+    flight = flyable.fly(step_period=0.01, substeps=2)
+    assert flight.counts['hinge_stops'] == 0
+    assert np.rad2deg(flight.error_angle) < 0.01
+    assert flight.final_rate < 1e-5
+    np.testing.assert_allclose(flight.final_hinge_angles, flight.planned_hinge_angles,
+                               atol=1e-4)
+
+
 def test_cmg_only_1s_is_the_chapter_4_problem_with_j_of_table_4_3(cmg_only_1s):
     # theta_V = 0: H_omega = J = diag(3.584, 3.584, 6.121), so Eqs. (4.7)-(4.16) apply
     assert cmg_only_1s.success, cmg_only_1s.status
@@ -214,14 +270,32 @@ def test_cmg_only_1s_is_the_chapter_4_problem_with_j_of_table_4_3(cmg_only_1s):
     assert cmg_only_1s.t_f == pytest.approx(chapter_4.t_f, rel=1e-6)
 
 
-def test_vsac_and_cmg_together_beat_each_alone_case_1s(vsac_only_1s, cmg_only_1s):
-    transcription = VsacSlewTranscription(variant='vsac_cmg')
-    plan = transcription.solve(VsacSlew.table_5_6(1, 'S'), 5.0)
+def test_vsac_and_cmg_together_beat_each_alone_case_1s(vsac_only_1s, cmg_only_1s,
+                                                       vsac_cmg_nodes):
+    plan = vsac_cmg_nodes.solve(VsacSlew.table_5_6(1, 'S'), 5.0)
     assert plan.success, plan.status
     momentum, limits = node_residuals(plan)
     assert momentum < 1e-7 and max(limits.values()) <= 1.0 + LIMIT_TOLERANCE
     assert_boundary_conditions(plan)
     assert plan.t_f < vsac_only_1s.best.t_f < cmg_only_1s.t_f
+
+
+def test_without_the_gimbal_acceleration_limit_case_1s_drops_to_table_5_7(vsac_cmg_nodes):
+    # gap study (docs/chapter5_minimum_time.md): with (5.37) inactive the 1S optimum is
+    # within 3 % of Table 5.7's 3.82 s; with theta_ddot_Cmax = 1 rad/s^2 it is ~10 % slower
+    problem = VsacSlew.table_5_6(1, 'S')
+    relaxed = replace(problem, max_gimbal_acceleration=1e3)
+    limited = vsac_cmg_nodes.solve(problem, 5.0)
+    free = vsac_cmg_nodes.solve(relaxed, 5.0)
+    assert limited.success and free.success, (limited.status, free.status)
+    momentum, limits = node_residuals(free)
+    assert momentum < 1e-7 and max(limits.values()) <= 1.0 + LIMIT_TOLERANCE
+    assert free.t_f < limited.t_f                  # a relaxation cannot be slower
+    assert free.t_f == pytest.approx(thesis_time(1, 'S'), rel=0.03)
+    assert limited.t_f > 1.05 * thesis_time(1, 'S')
+    # the relaxed plan uses far more than the 1 rad/s^2 of Table 5.6
+    interior = free.basis.node_times(free.t_f)[1:-1]
+    assert np.max(np.abs(free.theta_C(interior, 2))) > 5.0
 
 
 def test_iteration_cap_is_reported_as_failure_with_the_status_text():
@@ -240,3 +314,14 @@ def test_transcription_rejects_a_spacecraft_with_another_geometry():
     other = VsacSpacecraft.hibari(0.086, rod_azimuths=np.deg2rad([45, 135, 225, 315]))
     with pytest.raises(ValueError, match='geometry'):
         transcription.solve(VsacSlew(other, [1.0, 0.0, 0.0], 0.5), 10.0)
+
+
+def test_case_history_plot_has_the_four_panels_of_the_issue(vsac_only_1s_flyable, tmp_path):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from cmg_guidance.vsac_minimum_time_study import plot_history
+    flight = vsac_only_1s_flyable.fly()
+    path = plot_history('1S', vsac_only_1s_flyable, flight, str(tmp_path), plt)
+    assert path.endswith('vsac_minimum_time_1S.png')
+    assert (tmp_path / 'vsac_minimum_time_1S.png').stat().st_size > 20_000
