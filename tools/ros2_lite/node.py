@@ -83,7 +83,16 @@ class DirectNode:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc_info):
+    def __exit__(self, exc_type, exc_value, traceback):
+        if exc_type is not None and (issubclass(exc_type, KeyboardInterrupt)
+                                     or exc_type.__name__ == 'ExternalShutdownException'):
+            # Stopped by a signal (Ctrl-C, SIGINT from a test): flush and leave at once, as
+            # the project's nodes do (cmg_dynamics.ros_node.run_node). Tearing DDS down
+            # after a signal has hung in rmw on this machine (then only SIGKILL ends it).
+            with contextlib.suppress(Exception):
+                sys.stdout.flush()
+                sys.stderr.flush()
+            os._exit(0)
         self.close()
 
     def close(self):
