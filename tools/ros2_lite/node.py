@@ -21,6 +21,7 @@ left out of ``ros2 node list``) long enough for DDS discovery to settle.
 
 import contextlib
 import os
+import signal
 import sys
 import time
 
@@ -46,6 +47,11 @@ def add_direct_node_arguments(parser):
         help='Do not spawn nor use an already running daemon (this front end has none)')
 
 
+def _raise_interrupt(signum, frame):
+    """Turn SIGINT / SIGTERM into KeyboardInterrupt (see :class:`DirectNode`)."""
+    raise KeyboardInterrupt
+
+
 class DirectNode:
     """
     A hidden rclpy node in its own context, usable as a context manager.
@@ -66,8 +72,17 @@ class DirectNode:
         import rclpy
         from rclpy.parameter import Parameter
         self._rclpy = rclpy
+        from rclpy.signals import SignalHandlerOptions
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        # No rclpy signal handler: SIGINT / SIGTERM raise KeyboardInterrupt at the next
+        # return to Python (waits here are <= 0.1 s) and __exit__ leaves at once; with
+        # rclpy's handler the context was shut down and the normal teardown could hang.
+        # Installed explicitly: a process started in the background by a non-interactive
+        # shell inherits SIGINT ignored, and Python then keeps it ignored.
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        with contextlib.suppress(ValueError):          # not the main thread: leave as is
+            signal.signal(signal.SIGINT, _raise_interrupt)
+            signal.signal(signal.SIGTERM, _raise_interrupt)
         overrides = []
         if getattr(args, 'use_sim_time', False):
             overrides.append(Parameter('use_sim_time', Parameter.Type.BOOL, True))
