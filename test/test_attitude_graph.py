@@ -185,10 +185,6 @@ def test_nan_target_rejected_and_attitude_kept(flown):
 ])
 def test_invalid_parameter_stops_node_naming_it(log_dir, domain_base, package, executable,
                                                 parameter, value, message):
-    graph = NodeProcesses(domain_base + 1, log_dir)
-    result = graph.run(['ros2', 'run', package, executable, '--ros-args', '-p',
-                        f'{parameter}:={value}'], timeout=60.0)
-    assert result.returncode == 2
-    text = result.stdout + result.stderr
+    text = NodeProcesses(domain_base + 1, log_dir).start_up_rejection(
+        package, executable, ['-p', f'{parameter}:={value}'])
     assert f"parameter '{parameter}'" in text and message in text, text
-    assert 'Traceback' not in text

@@ -355,10 +355,7 @@ def test_guidance_rejects_nan_state_and_computes_nothing_from_it(tmp_path):
 ])
 def test_invalid_parameter_stops_node_naming_it(tmp_path, package, executable, parameter,
                                                 value, message):
-    graph = NodeProcesses(DOMAIN_PARAMETERS, tmp_path / 'logs')
-    result = graph.run(['ros2', 'run', package, executable, '--ros-args', '-p',
-                        f'{parameter}:={value}'], timeout=60.0)
-    text = result.stdout + result.stderr
-    assert result.returncode == 2, text
+    text = NodeProcesses(DOMAIN_PARAMETERS, tmp_path / 'logs').start_up_rejection(
+        package, executable, ['-p', f'{parameter}:={value}'])
     assert f"parameter '{parameter}'" in text and message in text, text
-    assert 'invalid configuration' in text and 'Traceback' not in text
+    assert 'invalid configuration' in text

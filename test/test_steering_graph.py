@@ -302,12 +302,8 @@ def test_chapter3_graph_equals_in_process_bit_for_bit(chapter3_graph):
 def test_invalid_law_parameters_stop_the_node_naming_the_parameter(
         tmp_path, package, executable, arguments, parameter, message):
     graph = NodeProcesses(DOMAIN_ERRORS, tmp_path)
-    result = graph.run(['ros2', 'run', package, executable, '--ros-args', *arguments],
-                       timeout=60.0)
-    text = result.stdout + result.stderr
-    assert result.returncode == 2, text
+    text = graph.start_up_rejection(package, executable, arguments)
     assert f"parameter '{parameter}'" in text and message in text, text
-    assert 'Traceback' not in text
 
 
 def test_plant_and_law_registry_know_the_same_cmg_systems():

@@ -239,9 +239,5 @@ def test_vsac_recording_replays_through_the_plant_core_and_reports(
 def test_invalid_vsac_parameters_stop_the_node_naming_the_parameter(
         tmp_path, package, executable, arguments, parameter, message):
     graph = NodeProcesses(DOMAIN_ERRORS, tmp_path)
-    result = graph.run(['ros2', 'run', package, executable, '--ros-args', *arguments],
-                       timeout=60.0)
-    text = result.stdout + result.stderr
-    assert result.returncode == 2, text
+    text = graph.start_up_rejection(package, executable, arguments)
     assert f"parameter '{parameter}'" in text and message in text, text
-    assert 'Traceback' not in text

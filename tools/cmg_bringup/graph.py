@@ -108,6 +108,35 @@ class NodeProcesses:
         return subprocess.run(args, env=self.env, capture_output=True, text=True,
                               timeout=timeout, stdin=subprocess.DEVNULL)
 
+    def start_up_rejection(self, package, executable, arguments, timeout=60.0):
+        """
+        Start a node that must refuse its parameters; return the text it printed.
+
+        Checks the project's contract for bad parameters: exit code 2, no traceback.
+
+        Parameters
+        ----------
+        package, executable : str
+            What ``ros2 run`` starts.
+        arguments : sequence of str
+            The ``--ros-args`` that follow (``-p name:=value``, ``--params-file f``).
+        timeout : float
+            Wall-time limit [s].
+
+        Raises
+        ------
+        AssertionError
+            With the node's output, if it did not exit with 2 or printed a traceback.
+
+        """
+        result = self.run(['ros2', 'run', package, executable, '--ros-args', *arguments],
+                          timeout=timeout)
+        text = result.stdout + result.stderr
+        if result.returncode != 2 or 'Traceback' in text:
+            raise AssertionError(f'{package} {executable} {list(arguments)}: exit code '
+                                 f'{result.returncode} (expected 2, no traceback):\n{text}')
+        return text
+
     def alive(self):
         """Return the labels of the processes still running."""
         return [label for label, p in self.processes.items() if p.poll() is None]

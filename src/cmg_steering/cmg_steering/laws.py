@@ -57,6 +57,7 @@ from cmg_dynamics.cmg_array import CmgArray
 from cmg_dynamics.multibody import NUM_HINGES, VsacSpacecraft
 from cmg_dynamics.parameters import build, positive, require
 from cmg_dynamics.plant import validate_inertia
+from cmg_dynamics.plants import cmg_type, CMG_TYPES
 from cmg_dynamics.vsdgcmg import wheel_momentum_vector
 from cmg_steering import attitude_law, steering_law
 from cmg_steering.sgcmg_laws import IkslSteering, WsrSteering
@@ -68,17 +69,10 @@ from cmg_steering.vsdgcmg_steering import (SolutionSwitchingSteering, TSUKAHARA_
 
 import numpy as np
 
-CMG_SYSTEMS = ('pyramid', 'array', 'vsdgcmg', 'vsac')
+#: The CMG systems (``cmg.type``) and their validation are those of the plants.
+CMG_SYSTEMS = CMG_TYPES
 SGCMG_SYSTEMS = ('pyramid', 'array')
-
-
-def cmg_system_kind(values):
-    """Return the validated ``cmg.type``: 'pyramid', 'array', 'vsdgcmg' or 'vsac'."""
-    kind = str(require(values, 'cmg.type'))
-    if kind not in CMG_SYSTEMS:
-        raise ValueError(f"parameter 'cmg.type': unknown CMG system {kind!r}; choose one of "
-                         f'{CMG_SYSTEMS}')
-    return kind
+cmg_system_kind = cmg_type
 
 
 @dataclass(frozen=True, eq=False)
