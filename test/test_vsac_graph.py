@@ -22,7 +22,7 @@ singularity (det(H_VC H_VC^T) ~ 0) and Case 2 drives hinges into their 90-deg
 stops. The graph must equal the in-process
 :func:`cmg_steering.vsac_scenarios.run_case` (with the target adopted at the
 graph's step) at every received stamp, settle to 0.1 deg with the same settling
-time, and never take a hinge past +-90 deg. Case 5 is also recorded with
+time, and never take a hinge past +-90 deg. Both runs are recorded with
 ``ros2 bag record``: replaying the recorded joint commands through the plant core
 reproduces the recorded states, and the report reads the VSAC joints.
 """
@@ -69,24 +69,21 @@ def vsac_graph(request, tmp_path_factory):
     probe = AttitudeProbe('vsac_probe', domain_id=domain, joints=True)
     theta = ','.join(repr(v) for v in case.theta_C0)
     params = ['--params-file', str(VSAC_YAML), '-p', f'initial.gimbal_angles:=[{theta}]']
-    bag, recorder = None, None
-    if case.number == 5:    # recorded; the plant holds t = 0 until the recorder is matched
-        bag = work / 'bag'
-        recorder = subprocess.Popen(['ros2', 'bag', 'record', '-s', 'mcap', '-o', str(bag),
-                                     '-a'], env=graph.env, stdout=open(work / 'rec.log', 'w'),
-                                    stderr=subprocess.STDOUT, start_new_session=True)
-        graph.start('plant', 'cmg_dynamics', 'plant', params + ['-p', 'start_delay:=8.0'],
-                    use_sim_time=False)
-    else:
-        graph.start('plant', 'cmg_dynamics', 'plant', params, use_sim_time=False)
+    # recorded; the plant holds t = 0 until the recorder is matched
+    bag = work / 'bag'
+    recorder = subprocess.Popen(['ros2', 'bag', 'record', '-s', 'mcap', '-o', str(bag), '-a'],
+                                env=graph.env, stdout=open(work / 'rec.log', 'w'),
+                                stderr=subprocess.STDOUT, start_new_session=True)
+    graph.start('plant', 'cmg_dynamics', 'plant', params + ['-p', 'start_delay:=8.0'],
+                use_sim_time=False)
     try:
         for label, package, executable in NODES:
             graph.start(label, package, executable, params)
         assert probe.wait_for(lambda p: len(p.states) > 10, 60.0, 90.0), \
             'the VSAC loop did not start:\n' + _fail_text(graph)
-        # with the recorder, wait for two subscriptions of the target topic (the guidance's
-        # and the recorder's); publish_target repeats until the status reports the target
-        publish_target(graph, probe, case.target, subscribers=1 if recorder is None else 2)
+        # wait for two subscriptions of the target topic (the guidance's and the
+        # recorder's); publish_target repeats until the status reports the target
+        publish_target(graph, probe, case.target, subscribers=2)
         settled = probe.wait_for(
             lambda p: any(s.phase_name == 'SETTLED' and s.target_id == 1 for s in p.statuses),
             sim_timeout=150.0, wall_timeout=400.0)
@@ -98,9 +95,8 @@ def vsac_graph(request, tmp_path_factory):
             statuses = list(probe.statuses)
     finally:
         probe.close()
-        if recorder is not None:
-            os.killpg(recorder.pid, signal.SIGINT)
-            recorder.wait(30)
+        os.killpg(recorder.pid, signal.SIGINT)
+        recorder.wait(30)
         codes = graph.stop()
     return {'case': case, 'states': states, 'joints': joints, 'statuses': statuses,
             'codes': codes, 'logs': {k: graph.log(k) for k in graph.processes}, 'bag': bag}
@@ -189,8 +185,6 @@ def _stamped(series):
 
 def test_vsac_recording_replays_through_the_plant_core_and_reports(
         vsac_graph, tmp_path, capsys):
-    if vsac_graph['bag'] is None:
-        pytest.skip('only Case 5 is recorded')
     rec = read_recording(vsac_graph['bag'])
     assert rec.joint_names[:4] == ['hinge1', 'hinge2', 'hinge3', 'hinge4']
     state, joints = _stamped(rec.state), _stamped(rec.theta)
